@@ -1,0 +1,1 @@
+"""Built-in design checks of pjreport. Each module is one plugin."""

@@ -1,0 +1,1 @@
+"""Built-in alignment-deviation models of pjreport. Each module is one plugin."""

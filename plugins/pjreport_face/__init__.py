@@ -1,0 +1,1 @@
+"""Built-in face-pressure models of pjreport. Each module is one plugin."""

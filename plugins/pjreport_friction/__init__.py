@@ -1,0 +1,1 @@
+"""Built-in interface-friction tables of pjreport. Each module is one plugin."""

@@ -1,0 +1,1 @@
+"""Built-in normal-force backends of pjreport (analytical). Each module is one plugin."""

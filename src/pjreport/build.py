@@ -1,0 +1,50 @@
+"""``pjreport build``: project file -> results.json, report.html, report.pdf (atomically)."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable
+
+from pjreport.cache import DiskCache
+from pjreport.contracts import RunContext
+from pjreport.outputs import AtomicOutputs
+
+
+def default_outdir(project_path: Path) -> Path:
+    return project_path.resolve().parent / "build" / project_path.stem
+
+
+def compute(project_path: Path, registry, use_cache: bool = True, progress: Callable = lambda *a: None):
+    """Load, validate and compute; returns (loaded, outcome, results dict)."""
+    from pjreport import pipeline
+    from pjreport.project import load_project
+    from pjreport.results import build_results
+
+    loaded = load_project(project_path, registry)
+    cache = DiskCache(enabled=use_cache)
+    ctx = RunContext(seed=loaded.model.seed, cache=cache, project_dir=str(loaded.directory), progress=progress)
+    outcome = pipeline.run(loaded, registry, ctx)
+    outcome.cache_hits = list(cache.hits)
+    return loaded, outcome, build_results(loaded, registry, outcome)
+
+
+def build_project(project_path, outdir, formats: set[str], use_cache: bool, progress, registry) -> list[Path]:
+    from pjreport.report import render
+    from pjreport.results import dumps
+
+    project_path = Path(project_path)
+    loaded, outcome, results = compute(project_path, registry, use_cache, progress)
+    out = AtomicOutputs(Path(outdir) if outdir else default_outdir(project_path))
+    try:
+        if "json" in formats:
+            out.write_text("results.json", dumps(results))
+        if formats & {"html", "pdf"}:
+            progress("rendering report", 0.95)
+            html_text, pdf = render(loaded, registry, outcome, results, want_pdf="pdf" in formats)
+            if "html" in formats:
+                out.write_text("report.html", html_text)
+            if pdf is not None:
+                out.write_bytes("report.pdf", pdf)
+    except BaseException:
+        out.discard()
+        raise
+    return out.commit()

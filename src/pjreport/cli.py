@@ -1,0 +1,222 @@
+"""The ``pjreport`` command line.
+
+Exit codes: 0 ok; 2 usage error; 3 invalid input (project file or data file);
+4 plugin load/validation error; 5 numerical failure. A user error prints one line
+(plus a hint) on stderr, never a traceback, unless ``--debug`` is given.
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+from rich.console import Console
+
+from pjreport import __version__
+from pjreport.errors import PjreportError, UsageError
+
+EXIT_CODES_HELP = ("Exit codes: 0 ok; 2 usage error; 3 invalid input (project or data file); "
+                   "4 plugin load/validation error; 5 numerical failure.")
+
+app = typer.Typer(
+    name="pjreport", no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False,
+    help="Pipe-jacking design report generator: jacking-force envelopes, design checks, reports.\n\n" + EXIT_CODES_HELP,
+)
+err = Console(stderr=True, highlight=False)
+STATE = {"debug": False, "quiet": False}
+FORMATS = ("html", "pdf", "json")
+
+
+def _registry():
+    from pjreport.plugins import load_registry
+
+    return load_registry()
+
+
+def _version_text() -> str:
+    import platform
+
+    lines = [f"pjreport {__version__} (Python {platform.python_version()})"]
+    try:
+        from importlib import metadata
+
+        lines.append(f"weasyprint {metadata.version('weasyprint')}")
+        for p in _registry().plugins:
+            lines.append(f"  plugin {p.name} {p.version} ({p.distribution})")
+    except PjreportError as exc:
+        lines.append(f"  plugins: error: {exc.message}")
+    return "\n".join(lines)
+
+
+def _version_callback(value: bool):
+    if value:
+        typer.echo(_version_text())
+        raise typer.Exit(0)
+
+
+@app.callback()
+def main_callback(
+    version: Annotated[Optional[bool], typer.Option("--version", callback=_version_callback, is_eager=True,
+                                                    help="Show versions of pjreport and its plugins.")] = None,
+    debug: Annotated[bool, typer.Option("--debug", help="Re-raise errors with a traceback.")] = False,
+):
+    STATE["debug"] = debug
+
+
+def fail(exc: PjreportError):
+    if STATE["debug"]:
+        raise exc
+    first, *rest = exc.message.splitlines()
+    err.print(f"[bold red]error:[/] {first}", markup=True, soft_wrap=True)
+    for line in rest:
+        err.print(f"  {line}", markup=False, soft_wrap=True)
+    if exc.hint:
+        err.print(f"hint: {exc.hint}", markup=False, soft_wrap=True)
+    raise typer.Exit(exc.exit_code)
+
+
+def guarded(fn):
+    """Map pjreport errors to exit codes; an unexpected error is an internal failure (exit 5)."""
+    import functools
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        try:
+            return fn(*args, **kwargs)
+        except PjreportError as exc:
+            fail(exc)
+        except (typer.Exit, typer.Abort, KeyboardInterrupt):
+            raise
+        except Exception as exc:  # a bug or numerical failure inside a model
+            if STATE["debug"]:
+                raise
+            from pjreport.errors import NumericalError
+
+            fail(NumericalError(f"internal failure: {type(exc).__name__}: {exc}",
+                                hint="rerun with --debug for a traceback and report it"))
+
+    return wrapper
+
+
+class Progress:
+    """A rich progress bar on stderr, silent when quiet or not a terminal."""
+
+    def __init__(self, quiet: bool):
+        self.enabled = not quiet and err.is_terminal
+        self.quiet = quiet
+        self._bar = None
+
+    def __enter__(self):
+        if self.enabled:
+            from rich.progress import BarColumn, Progress as RichProgress, TextColumn, TimeElapsedColumn
+
+            self._bar = RichProgress(TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(),
+                                     console=err, transient=True)
+            self._bar.start()
+            self._task = self._bar.add_task("starting", total=1.0)
+        return self
+
+    def __call__(self, label: str, fraction: float):
+        if self._bar is not None:
+            self._bar.update(self._task, description=label, completed=fraction)
+
+    def info(self, msg: str):
+        if not self.quiet:
+            err.print(msg, markup=False, soft_wrap=True)
+
+    def __exit__(self, *exc):
+        if self._bar is not None:
+            self._bar.stop()
+
+
+def _parse_formats(spec: str) -> set[str]:
+    fmts = {f.strip().lower() for f in spec.split(",") if f.strip()}
+    bad = fmts - set(FORMATS)
+    if bad or not fmts:
+        raise UsageError(f"--format: unknown format(s) {', '.join(sorted(bad)) or '(none)'}; choose from html,pdf,json")
+    return fmts
+
+
+@app.command()
+@guarded
+def build(
+    project: Annotated[Path, typer.Argument(help="Project file (TOML).", show_default=False)],
+    outdir: Annotated[Optional[Path], typer.Option("-o", "--outdir", help="Output folder (default: build/<project stem>/ beside the project file).")] = None,
+    format: Annotated[str, typer.Option("--format", help="Comma list of html,pdf,json.")] = "html,pdf,json",
+    no_cache: Annotated[bool, typer.Option("--no-cache", help="Recompute cached simulations.")] = False,
+    quiet: Annotated[bool, typer.Option("-q", "--quiet", help="No progress output.")] = False,
+):
+    """Compute the jacking-force envelopes and write report.html, report.pdf and results.json."""
+    from pjreport.build import build_project
+
+    fmts = _parse_formats(format)
+    with Progress(quiet) as progress:
+        written = build_project(project, outdir, fmts, use_cache=not no_cache, progress=progress, registry=_registry())
+        for path in written:
+            progress.info(f"wrote {path}")
+
+
+@app.command()
+@guarded
+def validate(project: Annotated[Path, typer.Argument(help="Project file (TOML).", show_default=False)]):
+    """Validate a project file; prints 'ok' or the errors with their key paths (exit 3)."""
+    from pjreport.project import load_project
+
+    loaded = load_project(project, _registry())
+    typer.echo(f"ok: {project} ({loaded.model.project.name})")
+
+
+@app.command()
+@guarded
+def schema():
+    """Print the JSON Schema of the project file, including the keys plugins add."""
+    from pjreport.project import build_project_model
+
+    typer.echo(json.dumps(build_project_model(_registry()).model_json_schema(by_alias=True), indent=1))
+
+
+@app.command()
+@guarded
+def plugins(as_json: Annotated[bool, typer.Option("--json", help="Machine-readable output.")] = False):
+    """List installed plugins: name, version and the model ids each provides, by kind."""
+    reg = _registry()
+    rows = []
+    for p in reg.plugins:
+        models = {kind: [reg.model_provenance(kind, mid) for mid in ids] for kind, ids in p.models.items()}
+        rows.append({"name": p.name, "version": p.version, "distribution": p.distribution, "module": p.module,
+                     "models": models})
+    if as_json:
+        typer.echo(json.dumps({"pjreport": __version__, "plugins": rows}, indent=1))
+        return
+    for r in rows:
+        typer.echo(f"{r['name']} {r['version']} ({r['distribution']}: {r['module']})")
+        for kind, models in r["models"].items():
+            for m in models:
+                flag = " [provisional]" if m["provisional"] else ""
+                typer.echo(f"    {kind:15s} {m['id']}{flag}")
+
+
+def _register_plugin_commands():
+    try:
+        _registry().pm.hook.pjreport_register_commands(app=app)
+    except PjreportError:
+        pass  # reported when a command actually loads the registry
+
+
+def main():
+    # Plugin commands are added before typer parses argv (datasette's register_commands pattern).
+    if len(sys.argv) > 1 and sys.argv[1] not in ("--help", "--version", "build", "validate", "schema", "plugins"):
+        _register_plugin_commands()
+    try:
+        app()
+    except PjreportError as exc:  # errors raised before a command's own guard
+        try:
+            fail(exc)
+        except typer.Exit as ex:
+            sys.exit(ex.exit_code)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,389 @@
+"""The data that crosses the plugin boundary, and the Protocols models satisfy.
+
+Everything here is plain data in SI floats (m, N, Pa, N/m^3, rad). A hook returns
+model objects; each satisfies :class:`Model` (id, version, title, provenance,
+provisional flag, an ``Options`` pydantic model) plus the one method of its kind.
+The core never imports a concrete model; it only calls these methods.
+"""
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping, Protocol, Sequence, runtime_checkable
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict
+
+GAMMA_W = 9.81e3  # unit weight of water, N/m^3
+
+
+class NoOptions(BaseModel):
+    """Options model for a model that takes none (only ``id``)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+# --------------------------------------------------------------------------- traces
+@dataclass(frozen=True)
+class TraceStep:
+    """One line of a calculation: symbolic -> substituted -> result.
+
+    ``symbolic`` and ``substituted`` use a light markup rendered by the report:
+    ``K_a`` / ``K_{a,3}`` subscript, ``x^2`` / ``x^{0.5}`` superscript, ``sqrt(..)``,
+    Greek names (``phi``, ``gamma``, ``sigma``...) as symbols.
+    """
+
+    label: str
+    symbol: str
+    symbolic: str
+    substituted: str
+    value: float
+    unit: str
+    note: str = ""
+
+
+@dataclass
+class Trace:
+    """A worked calculation of one model at one station."""
+
+    title: str
+    station_m: float
+    steps: list[TraceStep] = field(default_factory=list)
+    references: list[str] = field(default_factory=list)
+
+    def add(self, label, symbol, symbolic, substituted, value, unit, note=""):
+        self.steps.append(TraceStep(label, symbol, symbolic, substituted, float(value), unit, note))
+        return value
+
+
+# --------------------------------------------------------------------------- ground and section
+@dataclass(frozen=True)
+class SoilLayer:
+    """A soil layer between two depths below ground surface (SI)."""
+
+    name: str
+    top_m: float
+    bottom_m: float
+    unit_weight: float  # total (moist) unit weight above the water table, N/m^3
+    unit_weight_saturated: float  # below the water table, N/m^3
+    friction_angle: float  # rad
+    cohesion: float  # Pa
+    e50: float | None  # Pa
+    relative_density: float | None  # 0..1
+    soil_class: str  # "sand", "gravel", "silt", "clay", ...
+    undrained_strength: float | None = None  # Pa
+
+
+@dataclass(frozen=True)
+class Ground:
+    """Layered ground with a water table; the stress helpers are exact for piecewise-constant layers."""
+
+    layers: tuple[SoilLayer, ...]
+    groundwater_depth_m: float
+    surcharge_Pa: float = 0.0
+    gamma_w: float = GAMMA_W
+
+    def layer_at(self, depth_m: float) -> SoilLayer:
+        for layer in self.layers:
+            if layer.top_m <= depth_m < layer.bottom_m:
+                return layer
+        return self.layers[-1] if depth_m >= self.layers[-1].bottom_m else self.layers[0]
+
+    def intervals(self, z0: float, z1: float):
+        """Yield (layer, top, bottom, unit_weight_total, unit_weight_effective) slices over [z0, z1],
+        split at layer boundaries and at the water table."""
+        cuts = {z0, z1}
+        for layer in self.layers:
+            cuts.update((layer.top_m, layer.bottom_m))
+        cuts.add(self.groundwater_depth_m)
+        pts = sorted(c for c in cuts if z0 <= c <= z1)
+        for a, b in zip(pts[:-1], pts[1:]):
+            if b - a <= 0:
+                continue
+            layer = self.layer_at(0.5 * (a + b))
+            below = 0.5 * (a + b) > self.groundwater_depth_m
+            g_tot = layer.unit_weight_saturated if below else layer.unit_weight
+            g_eff = g_tot - self.gamma_w if below else g_tot
+            yield layer, a, b, g_tot, g_eff
+
+    def total_vertical_stress(self, depth_m: float) -> float:
+        return self.surcharge_Pa + sum(g * (b - a) for _, a, b, g, _ in self.intervals(0.0, depth_m))
+
+    def pore_pressure(self, depth_m: float) -> float:
+        return self.gamma_w * max(0.0, depth_m - self.groundwater_depth_m)
+
+    def effective_vertical_stress(self, depth_m: float) -> float:
+        return self.surcharge_Pa + sum(ge * (b - a) for _, a, b, _, ge in self.intervals(0.0, depth_m))
+
+
+class InterfaceState(str, enum.Enum):
+    """Contact state at the soil-pipe interface (Ji, Ni & Barla 2019, section 4.3)."""
+
+    SAND = "sand"  # sand alone: no lubricant, upper bound
+    MIXTURE = "mixture"  # sand-slurry mixture, partial contact: best estimate
+    SLURRY = "slurry"  # slurry alone, the pipe floats: lower bound
+
+
+@dataclass(frozen=True)
+class InterfaceCase:
+    state: InterfaceState
+    sand_mass_fraction: float  # m_sand / (m_sand + m_slurry); 1 = sand alone, 0 = slurry alone
+
+
+@dataclass(frozen=True)
+class Section:
+    """Everything known at one station of the drive (SI floats)."""
+
+    index: int
+    chainage_m: float
+    cover_m: float  # ground surface to pipe crown
+    ground: Ground
+    pipe_outer_diameter_m: float
+    pipe_inner_diameter_m: float
+    pipe_unit_weight: float  # N/m^3 of the wall material
+    pipe_material: str
+    segment_length_m: float
+    machine_type: str  # slurry | epb | hand-shield | auger
+    shield_diameter_m: float
+    shield_length_m: float
+    overcut_m: float  # radial overcut
+    slope: float  # gradient, dz/dx (negative = downslope in the drive direction)
+    curve_radius_m: float  # math.inf on a straight
+    joint_angle_rad: float  # angular deviation between consecutive segments
+    lubricant_unit_weight: float  # N/m^3 of the slurry in the annulus
+    face_support_margin_Pa: float  # operating margin added to the support pressure
+
+    @property
+    def axis_depth_m(self) -> float:
+        return self.cover_m + 0.5 * self.pipe_outer_diameter_m
+
+    @property
+    def invert_depth_m(self) -> float:
+        return self.cover_m + self.pipe_outer_diameter_m
+
+    @property
+    def layer_at_axis(self) -> SoilLayer:
+        return self.ground.layer_at(self.axis_depth_m)
+
+    @property
+    def pipe_weight_N_per_m(self) -> float:
+        return self.pipe_unit_weight * math.pi / 4 * (self.pipe_outer_diameter_m**2 - self.pipe_inner_diameter_m**2)
+
+    @property
+    def closed_face(self) -> bool:
+        """Slurry and EPB machines support the face, water pressure included."""
+        return self.machine_type in ("slurry", "epb")
+
+
+# --------------------------------------------------------------------------- run context
+class Cache(Protocol):
+    """Content-addressed store for expensive results (see pjreport.cache)."""
+
+    def get(self, namespace: str, key_inputs: Mapping[str, Any]) -> dict | None: ...
+
+    def put(self, namespace: str, key_inputs: Mapping[str, Any], value: dict) -> None: ...
+
+
+@dataclass
+class RunContext:
+    """What a model may use besides its inputs: randomness, cache, progress, warnings."""
+
+    seed: int
+    cache: Cache
+    project_dir: str
+    progress: Callable[[str, float], None] = lambda label, fraction: None
+    warnings: list[str] = field(default_factory=list)
+    cache_hits: list[str] = field(default_factory=list)
+
+    def rng(self, stream: str) -> np.random.Generator:
+        """An independent generator per named stream, derived from the project seed."""
+        digest = sum((i + 1) * ord(ch) for i, ch in enumerate(stream))
+        return np.random.default_rng([self.seed, digest])
+
+    def warn(self, message: str) -> None:
+        if message not in self.warnings:
+            self.warnings.append(message)
+
+
+# --------------------------------------------------------------------------- results of each kind
+@dataclass
+class NormalForceResult:
+    """Normal force per metre around the pipe circumference at each section."""
+
+    N_per_m: np.ndarray  # total normal force per metre of pipe, N/m
+    mode: list[str]  # per section: e.g. "arching (full contact)", "buoyant (open overcut)"
+    details: dict[str, np.ndarray] = field(default_factory=dict)  # e.g. sigma_v_Pa, sigma_h_Pa
+    traces: dict[int, Trace] = field(default_factory=dict)  # section index -> worked trace
+    distributions: dict[int, dict[str, np.ndarray]] = field(default_factory=dict)  # angle_rad, stress_Pa
+
+
+@dataclass
+class FaceResult:
+    """Pressure and force on the shield face at one section."""
+
+    pressure_Pa: float  # average face (support) pressure used for the force
+    force_N: float
+    earth_Pa: float  # effective earth-pressure part
+    water_Pa: float  # pore-water part
+    margin_Pa: float = 0.0
+    min_support_Pa: float | None = None
+    blowout_Pa: float | None = None
+    trace: Trace | None = None
+    notes: list[str] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class FrictionQuery:
+    material: str
+    state: InterfaceState
+    soil_class: str
+    sand_mass_fraction: float
+
+
+@dataclass(frozen=True)
+class FrictionCell:
+    material: str
+    state: str
+    soil_class: str
+    mu_low: float
+    mu_base: float
+    mu_high: float
+    source: str
+    provisional: bool
+
+
+@dataclass
+class FrictionValue:
+    mu: float
+    cells: list[FrictionCell]
+    method: str  # e.g. "cell", "interpolated by sand mass fraction 0.50"
+    provisional: bool
+
+
+@dataclass
+class DeviationResult:
+    factor: np.ndarray
+    extrapolated: np.ndarray  # bool per station: angle outside the model's table
+    trace: Trace | None = None
+
+
+@dataclass
+class CheckResult:
+    """A design check line: demand / capacity = utilisation -> status."""
+
+    id: str
+    title: str
+    demand: float
+    capacity: float
+    unit: str  # SI unit of demand and capacity ("N", "m", ...)
+    utilisation: float | None
+    status: str  # OK | ELEVATED | EXCEEDS | INFO | INPUT REQUIRED
+    clause: str = ""
+    note: str = ""
+    envelope: str = ""
+    location_m: float | None = None
+
+
+@dataclass
+class ComparatorResult:
+    """An empirical comparison envelope (labelled 'comparison' in the report)."""
+
+    force_N: dict[str, np.ndarray]  # band name (low/base/high) -> force at each station
+    notes: list[str] = field(default_factory=list)
+    trace: Trace | None = None
+
+
+@dataclass(frozen=True)
+class EffectParameter:
+    name: str
+    lower: float
+    upper: float
+    initial: float
+    unit: str
+    description: str = ""
+
+
+# --------------------------------------------------------------------------- protocols
+@runtime_checkable
+class Model(Protocol):
+    """What every model object exposes."""
+
+    id: str
+    version: str
+    title: str
+    provenance: str  # the source of the equations/values
+    provisional: bool  # True when any part is unverified or a reconstruction
+    Options: type[BaseModel]
+
+
+@runtime_checkable
+class NormalForceBackend(Model, Protocol):
+    def normal_force(
+        self, sections: Sequence[Section], case: InterfaceCase, options: BaseModel, ctx: RunContext
+    ) -> NormalForceResult: ...
+
+
+@runtime_checkable
+class FacePressureModel(Model, Protocol):
+    def face_pressure(self, section: Section, options: BaseModel, ctx: RunContext) -> FaceResult: ...
+
+
+@runtime_checkable
+class FrictionTable(Model, Protocol):
+    def coefficient(self, query: FrictionQuery, options: BaseModel) -> FrictionValue: ...
+
+    def cells(self) -> Sequence[FrictionCell]: ...
+
+
+@runtime_checkable
+class DeviationModel(Model, Protocol):
+    def factors(self, sections: Sequence[Section], options: BaseModel) -> DeviationResult: ...
+
+
+@runtime_checkable
+class DesignCheck(Model, Protocol):
+    def check(self, results: Mapping[str, Any], sections: Sequence[Section], options: BaseModel) -> list[CheckResult]: ...
+
+
+@runtime_checkable
+class Comparator(Model, Protocol):
+    def envelope(self, sections: Sequence[Section], options: BaseModel, ctx: RunContext) -> ComparatorResult: ...
+
+
+@runtime_checkable
+class MeasuredEffect(Model, Protocol):
+    """An effect the prediction may lack, fitted to a measured jacking log.
+
+    ``apply`` returns the predicted force (N) at the measured distances with the effect
+    added to ``base_force_N``; ``data`` maps column names to arrays (SI).
+    """
+
+    mechanism: str
+    parameters: Sequence[EffectParameter]
+    required_columns: Sequence[str]
+
+    def apply(self, base_force_N: np.ndarray, data: Mapping[str, np.ndarray], params: Mapping[str, float],
+              context: Mapping[str, Any]) -> np.ndarray: ...
+
+
+@runtime_checkable
+class ReportSection(Model, Protocol):
+    """A section of the report. ``render`` returns an HTML fragment (already escaped) or None."""
+
+    order: int
+
+    def render(self, report: Any) -> str | None: ...
+
+
+KINDS: dict[str, type] = {
+    "normal_force": NormalForceBackend,
+    "face_pressure": FacePressureModel,
+    "friction_table": FrictionTable,
+    "deviation": DeviationModel,
+    "check": DesignCheck,
+    "comparator": Comparator,
+    "effect": MeasuredEffect,
+    "report_section": ReportSection,
+}
+"""Model kind -> Protocol. The hook that provides each kind is ``pjreport_<kind>_models``."""

@@ -1,0 +1,50 @@
+"""Atomic output writing: every file goes to a temporary name and is renamed into place
+only after all outputs were produced, so a failed build leaves nothing half-written."""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+
+class AtomicOutputs:
+    """Collect outputs in a staging directory; ``commit()`` renames them into ``outdir``."""
+
+    def __init__(self, outdir: Path):
+        self.outdir = Path(outdir)
+        self._staged: list[tuple[Path, Path]] = []
+        self._tmpdir: Path | None = None
+
+    def _stage_dir(self) -> Path:
+        if self._tmpdir is None:
+            self.outdir.mkdir(parents=True, exist_ok=True)
+            self._tmpdir = Path(tempfile.mkdtemp(prefix=".pjreport-", dir=self.outdir))
+        return self._tmpdir
+
+    def write_bytes(self, name: str, data: bytes) -> Path:
+        tmp = self._stage_dir() / name
+        tmp.write_bytes(data)
+        self._staged.append((tmp, self.outdir / name))
+        return self.outdir / name
+
+    def write_text(self, name: str, text: str) -> Path:
+        return self.write_bytes(name, text.encode("utf-8"))
+
+    def commit(self) -> list[Path]:
+        done = []
+        for tmp, final in self._staged:
+            os.replace(tmp, final)
+            done.append(final)
+        self.discard()
+        return done
+
+    def discard(self) -> None:
+        if self._tmpdir is not None:
+            for tmp, _ in self._staged:
+                tmp.unlink(missing_ok=True)
+            try:
+                self._tmpdir.rmdir()
+            except OSError:
+                pass
+            self._tmpdir = None
+        self._staged = []

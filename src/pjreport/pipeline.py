@@ -1,0 +1,213 @@
+"""From a validated project to results: sections along the drive, the models, the envelopes.
+
+    F_env(L) = F_face(L) + integral_0^L k_alpha(s) mu_env(s) N'_env(s) ds
+
+with the integral by the trapezoidal rule over the calculation stations. The
+envelopes differ by the interface state: upper = sand alone, best = sand-slurry
+mixture (the project's mass ratio), lower = slurry alone (Ji, Ni & Barla 2019, 4.3).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from pjreport.contracts import (
+    FaceResult,
+    Ground,
+    InterfaceCase,
+    InterfaceState,
+    RunContext,
+    Section,
+    SoilLayer,
+)
+from pjreport.errors import NumericalError
+
+ENVELOPES = {
+    "upper": InterfaceState.SAND,
+    "best": InterfaceState.MIXTURE,
+    "lower": InterfaceState.SLURRY,
+}
+
+
+@dataclass
+class Outcome:
+    """Everything the renderers need (numpy arrays in SI)."""
+
+    stations_m: np.ndarray
+    sections: list[Section]
+    envelopes: dict[str, dict[str, Any]]
+    normal: dict[str, Any]
+    faces: dict[str, list[FaceResult]]  # model id -> per station
+    face_primary: str
+    deviation: Any
+    checks: list[Any]
+    comparators: dict[str, Any]
+    models_used: list[dict[str, Any]]
+    warnings: list[str]
+    representative_index: int
+    inputs: dict[str, float]
+    cache_hits: list[str] = field(default_factory=list)
+
+
+def ground_of(p) -> Ground:
+    layers = tuple(
+        SoilLayer(
+            name=layer.name or f"layer {i + 1}", top_m=layer.top, bottom_m=layer.bottom,
+            unit_weight=layer.unit_weight,
+            unit_weight_saturated=layer.unit_weight_saturated if layer.unit_weight_saturated is not None else layer.unit_weight,
+            friction_angle=layer.friction_angle, cohesion=layer.cohesion, e50=layer.e50,
+            relative_density=layer.relative_density, soil_class=layer.soil_class,
+            undrained_strength=layer.undrained_strength)
+        for i, layer in enumerate(p.soil.layers))
+    return Ground(layers, p.soil.groundwater_depth, p.soil.surcharge)
+
+
+def station_grid(p) -> np.ndarray:
+    """Stations every segment (or ``station_spacing``), plus every chainage where an input changes."""
+    a = p.alignment
+    L = a.drive_length
+    step = a.station_spacing or p.pipe.segment_length
+    pts = set(np.round(np.arange(0.0, L, step), 9).tolist()) | {0.0, L}
+    for s in a.stations:
+        pts.add(s.chainage)
+    for item in (*a.gradients, *a.curves):
+        pts.update((item.start, item.end))
+    return np.array(sorted(x for x in pts if 0.0 <= x <= L))
+
+
+def _piecewise(items, x, attr, default):
+    for it in items:
+        if it.start <= x < it.end or (x == it.end and it is items[-1]):
+            return getattr(it, attr)
+    return default
+
+
+def build_sections(p) -> list[Section]:
+    ground = ground_of(p)
+    x = station_grid(p)
+    chain = [s.chainage for s in p.alignment.stations]
+    cover = [s.cover for s in p.alignment.stations]
+    od = p.pipe.outer_diameter
+    out = []
+    for i, xi in enumerate(x):
+        out.append(Section(
+            index=i, chainage_m=float(xi), cover_m=float(np.interp(xi, chain, cover)), ground=ground,
+            pipe_outer_diameter_m=od, pipe_inner_diameter_m=p.pipe.inner_diameter,
+            pipe_unit_weight=p.pipe.unit_weight, pipe_material=p.pipe.material,
+            segment_length_m=p.pipe.segment_length, machine_type=p.machine.type,
+            shield_diameter_m=p.machine.shield_diameter, shield_length_m=p.machine.shield_length,
+            overcut_m=p.machine.overcut, slope=_piecewise(p.alignment.gradients, xi, "slope", 0.0),
+            curve_radius_m=_piecewise(p.alignment.curves, xi, "radius", math.inf),
+            joint_angle_rad=p.alignment.joint_angle, lubricant_unit_weight=p.lubrication.lubricant_unit_weight,
+            face_support_margin_Pa=p.machine.face_support_margin))
+    return out
+
+
+def cumulative_trapezoid(y: np.ndarray, x: np.ndarray) -> np.ndarray:
+    out = np.zeros_like(y)
+    out[1:] = np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(x))
+    return out
+
+
+def _finite(name: str, arr) -> np.ndarray:
+    arr = np.asarray(arr, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.flatnonzero(~np.isfinite(arr))[0])
+        raise NumericalError(f"{name} is not finite at station index {bad}")
+    return arr
+
+
+def representative_index(p, x: np.ndarray) -> int:
+    target = p.report.representative_station
+    return int(np.argmin(np.abs(x - target))) if target is not None else len(x) - 1
+
+
+def run(loaded, registry, ctx: RunContext) -> Outcome:
+    p = loaded.model
+    sections = build_sections(p)
+    x = np.array([s.chainage_m for s in sections])
+    models_used = []
+
+    def use(kind: str, ref) -> tuple[Any, Any]:
+        model = registry.get(kind, ref.id, f"models.{kind}")
+        models_used.append(registry.model_provenance(kind, ref.id))
+        return model, ref
+
+    # ---- face pressure (first model governs; the rest side by side)
+    faces: dict[str, list[FaceResult]] = {}
+    for ref in p.models.face_pressure:
+        model, _ = use("face_pressure", ref)
+        ctx.progress(f"face pressure: {ref.id}", 0.1)
+        faces[ref.id] = [model.face_pressure(s, ref, ctx) for s in sections]
+    primary = p.models.face_pressure[0].id
+    face_force = _finite("face force", [f.force_N for f in faces[primary]])
+
+    # ---- interface friction, deviation, normal force per envelope
+    fric_model, fric_ref = use("friction_table", p.models.friction_table)
+    dev_model, dev_ref = use("deviation", p.models.deviation)
+    deviation = dev_model.factors(sections, dev_ref)
+    if deviation.extrapolated.any():
+        ctx.warn(f"deviation factor extrapolated beyond its table at {int(deviation.extrapolated.sum())} stations")
+    nf_model, nf_ref = use("normal_force", p.models.normal_force)
+    soil_class = sections[0].layer_at_axis.soil_class
+    envelopes, normal = {}, {"backend": nf_ref.id, "by_envelope": {}, "results": {}}
+    for k, (name, state) in enumerate(ENVELOPES.items()):
+        fraction = {"upper": 1.0, "best": p.lubrication.sand_slurry_mass_ratio, "lower": 0.0}[name]
+        case = InterfaceCase(state, fraction)
+        ctx.progress(f"normal force ({name}): {nf_ref.id}", 0.2 + 0.2 * k)
+        nres = nf_model.normal_force(sections, case, nf_ref, ctx)
+        N = _finite(f"normal force ({name})", nres.N_per_m)
+        if N.shape != x.shape:
+            raise NumericalError(f"normal-force backend {nf_ref.id!r} returned {N.shape[0]} values for {x.shape[0]} stations")
+        mus = [fric_model.coefficient(_query(s, state, fraction), fric_ref) for s in sections]
+        mu = np.array([m.mu for m in mus])
+        f = deviation.factor * mu * N
+        friction = cumulative_trapezoid(f, x)
+        envelopes[name] = {
+            "interface": state.value, "sand_mass_fraction": fraction, "mu": mu, "friction_value": mus[-1],
+            "friction_N_per_m": f, "friction_N": friction, "force_N": face_force + friction,
+        }
+        normal["by_envelope"][name] = N
+        normal["results"][name] = nres
+    normal["N_per_m"] = normal["by_envelope"]["best"]
+    _check_order(envelopes, x, ctx)
+
+    results_view = {"stations_m": x, "envelopes": envelopes,
+                    "inputs": {"allowable_jacking_force_N": p.pipe.allowable_jacking_force,
+                               "main_jack_capacity_N": p.machine.main_jack_capacity}}
+    checks = []
+    for cid, model in sorted(registry.models["check"].items()):
+        if cid in p.models.disabled_checks:
+            continue
+        models_used.append(registry.model_provenance("check", cid))
+        checks.extend(model.check(results_view, sections, model.Options()))
+
+    comparators = {}
+    for ref in p.models.comparators:
+        model, _ = use("comparator", ref)
+        ctx.progress(f"comparator: {ref.id}", 0.9)
+        comparators[ref.id] = model.envelope(sections, ref, ctx)
+
+    return Outcome(
+        stations_m=x, sections=sections, envelopes=envelopes, normal=normal, faces=faces, face_primary=primary,
+        deviation=deviation, checks=checks, comparators=comparators, models_used=models_used,
+        warnings=ctx.warnings, representative_index=representative_index(p, x),
+        inputs=results_view["inputs"], cache_hits=list(ctx.cache_hits))
+
+
+def _query(s: Section, state: InterfaceState, fraction: float):
+    from pjreport.contracts import FrictionQuery
+
+    return FrictionQuery(s.pipe_material, state, s.layer_at_axis.soil_class, fraction)
+
+
+def _check_order(envelopes, x, ctx: RunContext) -> None:
+    up, best, low = (envelopes[k]["force_N"] for k in ("upper", "best", "lower"))
+    tol = 1e-9 * max(1.0, float(np.max(np.abs(up))))
+    bad = np.flatnonzero((up + tol < best) | (best + tol < low))
+    if bad.size:
+        ctx.warn(f"envelopes out of order (upper >= best >= lower fails) at {bad.size} stations, first at "
+                 f"{x[bad[0]]:.1f} m: check the friction table and the normal-force modes")
