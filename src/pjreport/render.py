@@ -1,18 +1,29 @@
 """Rendering: one jinja2 template (autoescaped) -> self-contained HTML -> PDF by WeasyPrint.
 
-Figures are matplotlib SVG inlined in the HTML (fixed hash salt, no date), so the
-HTML has no external URL and the PDF is reproducible. WeasyPrint gets a URL fetcher
-that serves only ``data:`` URLs and files under the package templates and the
-project directory; anything else (http, https, other paths) fails the build with
-exit code 3 instead of being dropped silently.
+The same HTML string is written as report.html and laid out as report.pdf:
+
+* figures are matplotlib SVG inlined in the HTML (see :mod:`pjreport.figures`);
+* the bundled OFL fonts (templates/fonts) are inlined as ``data:`` URLs, subset to the
+  characters the report uses, so the page needs no URL and neither output depends on
+  the machine's fonts;
+* WeasyPrint gets a URL fetcher that serves only ``data:`` URLs and files under the
+  templates and the project directory; anything else (http, https, other paths, a
+  missing file) fails the build with exit code 3 instead of being dropped silently.
+
+The PDF is PDF/A-3u with the project file and results.json attached; every date in
+it comes from the report date (SOURCE_DATE_EPOCH when set), so two builds of the
+same input are byte-identical.
 """
 from __future__ import annotations
 
+import base64
+import datetime as dt
 import html
 import io
 import math
 import os
 import re
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +39,17 @@ _GREEK_RE = re.compile(r"\b(" + "|".join(sorted(GREEK, key=len, reverse=True)) +
 _SUB_RE = re.compile(r"_(\{[^}]*\}|[A-Za-z0-9,]+)")
 _SUP_RE = re.compile(r"\^(\{[^}]*\}|[-A-Za-z0-9.]+)")
 
+# (CSS family, file, weight, style). The CSS names are pjreport's own aliases, so an
+# installed system copy of Noto can never be picked instead of the bundled files.
+FONT_FACES = (
+    ("PJR Sans", "NotoSans-Regular.ttf", 400, "normal"),
+    ("PJR Sans", "NotoSans-Bold.ttf", 700, "normal"),
+    ("PJR Sans", "NotoSans-Italic.ttf", 400, "italic"),
+    ("PJR Mono", "NotoSansMono-Regular.ttf", 400, "normal"),
+    ("PJR Math", "NotoSansMath-Regular.ttf", 400, "normal"),  # ∫ ≤ ≥ √ that Noto Sans lacks
+)
+FIGURE_FONT = "NotoSans-Regular.ttf"
+
 
 def templates_dir() -> Path:
     """Templates ship inside the wheel (pjreport/templates); in a source checkout they are at the top level."""
@@ -38,18 +60,24 @@ def templates_dir() -> Path:
     raise InputError("report templates not found (broken installation)")
 
 
+def fonts_dir() -> Path:
+    return templates_dir() / "fonts"
+
+
+# ------------------------------------------------------------------------ filters
 def mathfmt(text: str) -> Markup:
     """Light equation markup -> HTML: Greek names, x_sub, x^sup, braces group."""
     s = html.escape(str(text), quote=False)
     s = _GREEK_RE.sub(lambda m: GREEK[m.group(1)], s)
     s = _SUB_RE.sub(lambda m: f"<sub>{m.group(1).strip('{}')}</sub>", s)
     s = _SUP_RE.sub(lambda m: f"<sup>{m.group(1).strip('{}')}</sup>", s)
-    s = s.replace(" x ", " × ")
+    s = s.replace(" x ", " × ").replace("&lt;=", "≤").replace("&gt;=", "≥")
     return Markup(s)
 
 
 def num(x: Any, digits: int = 3) -> str:
-    """Engineering display: 3 significant digits, thousands separated by a thin space."""
+    """Engineering display: ``digits`` significant digits (never fewer than the integer
+    part), thousands separated by a thin space. The tests format results.json with it."""
     if x is None:
         return "–"
     try:
@@ -80,114 +108,80 @@ def jinja_env():
     return env
 
 
-# ------------------------------------------------------------------------ figures
-def _mpl():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    matplotlib.rcParams.update({
-        "svg.hashsalt": "pjreport", "svg.fonttype": "none", "font.size": 9, "axes.grid": True,
-        "grid.alpha": 0.3, "figure.dpi": 100, "axes.spines.top": False, "axes.spines.right": False,
-    })
-    return plt
+# ------------------------------------------------------------------------ fonts
+# Characters of the pre-made subsets in templates/fonts/web (Latin, Greek, punctuation,
+# sub/superscripts, letterlike, arrows, math operators). Subsetting a 500 kB font takes
+# ~0.5 s, so the report embeds these files; text outside them triggers a runtime subset.
+REPERTOIRE = frozenset(chr(c) for lo, hi in (
+    (0x20, 0x7E), (0xA0, 0x17F), (0x370, 0x3FF), (0x2000, 0x209F), (0x2100, 0x214F), (0x2190, 0x22FF),
+) for c in range(lo, hi + 1))
+_LAYOUT_FEATURES = ["kern", "liga", "tnum", "lnum", "mark", "mkmk"]
 
 
-def svg_of(fig) -> Markup:
-    buf = io.StringIO()
-    fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None}, bbox_inches="tight")
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
-    svg = buf.getvalue()
-    svg = svg[svg.index("<svg"):]  # drop the XML prolog and doctype for inlining
-    return Markup(svg)
+def web_font_path(file: str) -> Path:
+    return fonts_dir() / "web" / (Path(file).stem + ".woff")
 
 
-COLORS = {"upper": "#c0392b", "best": "#1f5fa8", "lower": "#27864a"}
+def subset_woff(file: str, chars: frozenset[str]) -> bytes:
+    """The bundled font reduced to ``chars``, as WOFF (deterministic bytes, licence records kept)."""
+    from fontTools import subset
+    from fontTools.ttLib import TTFont
+
+    font = TTFont(fonts_dir() / file, recalcTimestamp=False)
+    options = subset.Options()
+    options.flavor = "woff"
+    options.layout_features = _LAYOUT_FEATURES
+    options.name_IDs = ["*"]
+    options.notdef_outline = True
+    sub = subset.Subsetter(options)
+    sub.populate(unicodes={ord(c) for c in chars})
+    sub.subset(font)
+    buf = io.BytesIO()
+    font.flavor = "woff"
+    font.save(buf, reorderTables=False)
+    return buf.getvalue()
 
 
-def envelope_figure(results: dict) -> Markup:
-    plt = _mpl()
-    x = results["stations_m"]
-    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(7.2, 6.0), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
-    for name, env in results["envelopes"].items():
-        ax.plot(x, env["force_kN"], color=COLORS[name], lw=1.8,
-                label=f"{name} ({env['interface']})")
-    for cid, comp in results.get("comparators", {}).items():
-        for band, vals in comp["force_kN"].items():
-            ax.plot(x, vals, lw=0.9, ls="--", label=f"comparison: {cid} ({band})")
-    allow = results["_allowable_kN"]
-    ax.axhline(allow, color="k", lw=0.8, ls=":", label="allowable pipe force")
-    ax.set_ylabel("Jacking force [kN]")
-    ax.legend(fontsize=7, loc="upper left", frameon=False)
-    ax.set_title("Jacking force envelopes", fontsize=10)
-    ax2.plot(x, results["face"]["force_kN"], color="#555", lw=1.4, label=f"face ({results['face']['model']})")
-    for name, env in results["envelopes"].items():
-        ax2.plot(x, env["friction_kN"], color=COLORS[name], lw=1.0, ls="-.", label=f"friction, {name}")
-    ax2.set_xlabel("Drive length [m]")
-    ax2.set_ylabel("Component [kN]")
-    ax2.legend(fontsize=7, loc="upper left", frameon=False)
-    return svg_of(fig)
+def write_web_fonts() -> list[Path]:
+    """Regenerate templates/fonts/web from the bundled fonts (run after changing REPERTOIRE)."""
+    out = []
+    for _family, file, _w, _s in FONT_FACES:
+        path = web_font_path(file)
+        path.parent.mkdir(exist_ok=True)
+        path.write_bytes(subset_woff(file, REPERTOIRE))
+        out.append(path)
+    return out
 
 
-def normal_stress_figure(outcome) -> Markup | None:
-    res = outcome.normal["results"]["best"]
-    if not res.distributions:
-        return None
-    i = max(res.distributions)
-    d = res.distributions[i]
-    plt = _mpl()
-    fig = plt.figure(figsize=(3.6, 3.6))
-    ax = fig.add_subplot(projection="polar")
-    ax.set_theta_zero_location("N")
-    ax.set_theta_direction(-1)
-    ax.plot(d["angle_rad"], d["stress_Pa"] / 1e3, color=COLORS["best"])
-    ax.set_title(f"Normal stress on the pipe [kPa]\nat {outcome.stations_m[i]:.1f} m (best)", fontsize=9)
-    return svg_of(fig)
+@lru_cache(maxsize=32)
+def _font_data(file: str, extra: frozenset[str]) -> str:
+    data = web_font_path(file).read_bytes() if not extra else subset_woff(file, REPERTOIRE | extra)
+    return base64.b64encode(data).decode("ascii")
 
 
-# ------------------------------------------------------------------------ inputs echo
-def input_rows(model, raw_data: dict) -> list[dict[str, Any]]:
-    """Every scalar input: key path, description, displayed value and unit, source (file or default)."""
-    from pydantic import BaseModel
+def font_face_css(text: str) -> str:
+    """@font-face rules with the bundled fonts inlined as data: URLs."""
+    extra = frozenset(c for c in set(text) - REPERTOIRE if c.isprintable() and not c.isspace())
+    rules = []
+    for family, file, weight, style in FONT_FACES:
+        rules.append(f'@font-face {{ font-family: "{family}"; font-weight: {weight}; font-style: {style}; '
+                     f'src: url("data:font/woff;base64,{_font_data(file, extra)}") format("woff"); }}')
+    return "\n".join(rules)
 
-    from pjreport.units import DISPLAY, Dimension
 
-    rows: list[dict[str, Any]] = []
+FONT_SLOT = "/*@pjreport-font-faces@*/"
 
-    def walk(obj: BaseModel, path: str, raw: Any):
-        for name, info in type(obj).model_fields.items():
-            key = info.alias or name
-            value = getattr(obj, name)
-            sub = f"{path}.{key}" if path else key
-            raw_sub = raw.get(key) if isinstance(raw, dict) else None
-            given = isinstance(raw, dict) and key in raw
-            if isinstance(value, BaseModel):
-                walk(value, sub, raw_sub)
-                continue
-            if isinstance(value, list) and value and isinstance(value[0], BaseModel):
-                for i, item in enumerate(value):
-                    walk(item, f"{sub}[{i}]", raw_sub[i] if isinstance(raw_sub, list) and i < len(raw_sub) else None)
-                continue
-            dim = next((m for m in info.metadata if isinstance(m, Dimension)), None)
-            if dim is None:
-                for m in (info.annotation, ):
-                    for arg in getattr(m, "__args__", ()) or ():
-                        meta = getattr(arg, "__metadata__", ())
-                        dim = dim or next((x for x in meta if isinstance(x, Dimension)), None)
-            if dim is not None and isinstance(value, float):
-                scale, unit = DISPLAY[dim.name]
-                shown = num(value * scale, 4)
-            else:
-                unit, shown = "", ("–" if value in (None, "", []) else str(value))
-            desc = (info.description or "").split(" [")[0]
-            rows.append({"key": sub, "description": desc, "value": shown, "unit": unit,
-                         "source": "project file" if given else "default"})
 
-    walk(model, "", raw_data)
-    return rows
+def render_html(context: dict) -> str:
+    """Render the template, then put the (subset) fonts into its <style>."""
+    env = jinja_env()
+    text = env.get_template("report.html.j2").render(**context, font_slot=Markup(FONT_SLOT))
+    return text.replace(FONT_SLOT, font_face_css(_visible_text(text)), 1)
+
+
+def _visible_text(page: str) -> str:
+    """Characters that may be drawn: the page minus tags, with entities decoded."""
+    return html.unescape(re.sub(r"<[^>]*>", " ", page)) + "0123456789–·"
 
 
 # ------------------------------------------------------------------------ PDF
@@ -218,18 +212,36 @@ class RestrictedFetcher:
         return _Fetcher()
 
 
-def render_pdf(html_text: str, base_dir: Path, allowed: list[Path]) -> bytes:
+def pdf_timestamp(date_text: str) -> dt.datetime:
+    """The one timestamp of the PDF (attachments): SOURCE_DATE_EPOCH, else the report date at 00:00 UTC."""
+    epoch = os.environ.get("SOURCE_DATE_EPOCH")
+    if epoch:
+        return dt.datetime.fromtimestamp(int(epoch), tz=dt.timezone.utc)
+    try:
+        return dt.datetime.strptime(date_text, "%Y-%m-%d").replace(tzinfo=dt.timezone.utc)
+    except ValueError:
+        return dt.datetime(1970, 1, 1, tzinfo=dt.timezone.utc)
+
+
+def attachments(files: list[tuple[str, bytes, str, str]], when: dt.datetime) -> list:
+    """(name, bytes, description, AF relationship) -> WeasyPrint attachments with pinned dates."""
+    from weasyprint import Attachment
+
+    return [Attachment(string=data, name=name, description=desc, created=when, modified=when, relationship=rel)
+            for name, data, desc, rel in files]
+
+
+def render_pdf(html_text: str, base_dir: Path, allowed: list[Path],
+               files: list[tuple[str, bytes, str, str]] = (), when: dt.datetime | None = None) -> bytes:
+    """Lay the HTML out as PDF/A-3u with ``files`` attached."""
     import weasyprint
     from weasyprint.urls import FatalURLFetchingError
 
     fetcher = RestrictedFetcher([templates_dir(), *allowed]).make()
+    when = when or pdf_timestamp("")
     try:
         doc = weasyprint.HTML(string=html_text, base_url=str(base_dir) + os.sep, url_fetcher=fetcher)
-        return doc.write_pdf(pdf_variant=None)
+        return doc.write_pdf(pdf_variant="pdf/a-3u", attachments=attachments(list(files), when))
     except FatalURLFetchingError as exc:
-        raise InputError(f"report asset refused: {exc}") from None
-
-
-def render_html(context: dict) -> str:
-    env = jinja_env()
-    return env.get_template("report.html.j2").render(**context)
+        raise InputError(f"report asset refused: {exc}",
+                         hint="reports may use only data: URLs and files in the project folder") from None

@@ -1,16 +1,47 @@
-"""Assemble the report context from the outcome and render HTML (and PDF)."""
+"""Assemble the report context from the outcome and render HTML and PDF.
+
+The context is plain data (numbers already as in results.json, so the report and the
+file agree digit for digit); the template only lays it out. Section order follows
+issue 5: cover, revisions and contents, summary, design basis, inputs, assumptions,
+calculations, figures, plugin sections (e.g. measured data), warnings and
+limitations, references, appendices.
+"""
 from __future__ import annotations
 
-import html
+import hashlib
 import os
+import re
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from pjreport import __version__
-from pjreport.render import envelope_figure, input_rows, normal_stress_figure, render_html, render_pdf, templates_dir
+from pjreport import figures
+from pjreport.echo import input_rows
+from pjreport.render import num, pdf_timestamp, render_html, render_pdf, templates_dir
+
+# Codes and standards pjreport knows by number; one is listed when a model, check or
+# trace cites it.
+CODES = (
+    ("ASCE/CI 36-15", "Standard Design and Construction Guidelines for Microtunneling", "2015"),
+    ("DWA-A 161E", "Static Calculation of Jacking Pipes", "2014, corrected 2017"),
+    ("DWA-A 125E", "Pipe Jacking and Related Techniques", "2008"),
+    ("DIN EN 12889", "Trenchless construction and testing of drains and sewers", "2000"),
+)
+
+# Method assumptions of the core pipeline: (key, text, basis). Referenced as A<n> where used.
+CORE_ASSUMPTIONS = (
+    ("envelopes", "The three envelopes differ only by the soil-pipe interface state: upper = sand alone, "
+     "best = sand-slurry mixture at the project's mass ratio, lower = slurry alone.",
+     "Ji, Ni & Barla 2019, section 4.3"),
+    ("face", "The face force of the first-listed face-pressure model acts in every envelope; other face "
+     "models are reported side by side only.", "pjreport convention (project file [models] face_pressure)"),
+    ("integral", "Friction is integrated along the drive by the trapezoidal rule over the calculation "
+     "stations (every pipe segment and every chainage where an input changes).", "numerical method"),
+    ("checks", "Design checks use the maximum of the upper and best envelopes over the whole drive.",
+     "check plugins (ASCE/CI 36-15 16.5 for the pipe capacity)"),
+)
 
 
 def build_date(project) -> str:
@@ -21,72 +52,249 @@ def build_date(project) -> str:
     return project.project.date or time.strftime("%Y-%m-%d", time.gmtime())
 
 
-def context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
-    p = loaded.model
-    i = outcome.representative_index
-    traces = []
-    primary_face = outcome.faces[outcome.face_primary][i]
-    for mid, res in outcome.faces.items():
-        if res[i].trace is not None:
-            traces.append(res[i].trace)
-    for name in ("upper", "best", "lower"):
-        t = outcome.normal["results"][name].traces.get(i)
-        if t is not None:
-            traces.append(t)
-    if outcome.deviation.trace is not None:
-        traces.append(outcome.deviation.trace)
-    envelope_rows = []
+# ------------------------------------------------------------------------ title block
+def revision_rows(p, date: str) -> list[dict[str, str]]:
+    """The project's revision table, or one row for the current revision."""
+    keys = ("rev", "date", "description", "by", "checked", "approved")
+    rows = [{k: str(r.get(k, "")) for k in keys} for r in p.project.revisions]
+    if not rows:
+        rows = [{"rev": p.project.revision, "date": date, "description": p.project.status or "first issue",
+                 "by": p.project.originator, "checked": p.project.checker, "approved": p.project.approver}]
+    return rows
+
+
+def signature_rows(p, date: str) -> list[dict[str, str]]:
+    """Originator, checker, approver with dates: the latest revision row's dates when given,
+    the originator dated with the report; blank dates are for signing."""
+    last = p.project.revisions[-1] if p.project.revisions else {}
+    return [
+        {"role": "Originator", "name": p.project.originator, "date": last.get("date", date)},
+        {"role": "Checker", "name": p.project.checker, "date": last.get("checked_date", "")},
+        {"role": "Approver", "name": p.project.approver, "date": last.get("approved_date", "")},
+    ]
+
+
+# ------------------------------------------------------------------------ summary
+def envelope_rows(outcome, results: dict) -> list[dict[str, Any]]:
+    rows = []
     for name, env in outcome.envelopes.items():
+        r = results["envelopes"][name]
         j = int(np.argmax(env["force_N"]))
-        fv = env["friction_value"]
-        envelope_rows.append({
-            "name": name, "interface": env["interface"], "mu": fv.mu, "method": fv.method,
-            "max_kN": results["envelopes"][name]["max_force_kN"], "at_m": results["envelopes"][name]["max_at_m"],
-            "face_kN": results["face"]["force_kN"][j],
-            "friction_kN_per_m_end": results["envelopes"][name]["friction_kN_per_m"][-1],
-            "cells": fv.cells,
+        rows.append({
+            "name": name, "interface": env["interface"], "mu": env["friction_value"].mu,
+            "method": env["friction_value"].method, "cells": env["friction_value"].cells,
+            "max_kN": r["max_force_kN"], "at_m": r["max_at_m"], "face_kN": results["face"]["force_kN"][j],
+            "friction_kN": r["friction_kN"][j], "friction_kN_per_m_end": r["friction_kN_per_m"][-1],
         })
-    fig_results = dict(results, _allowable_kN=p.pipe.allowable_jacking_force / 1e3)
-    face_rows = [{"id": mid, "title": registry.models["face_pressure"][mid].title,
-                  "provisional": registry.models["face_pressure"][mid].provisional,
-                  "pressure_kPa": results["face"]["models"][mid]["pressure_kPa"][i],
-                  "force_kN": results["face"]["models"][mid]["force_kN"][i],
-                  "min_support_kPa": results["face"]["models"][mid]["min_support_kPa"][i],
-                  "blowout_kPa": results["face"]["models"][mid]["blowout_kPa"][i],
-                  "governs": mid == outcome.face_primary}
-                 for mid in outcome.faces]
-    step = max(1, len(outcome.stations_m) // 40)
-    table_idx = sorted(set(range(0, len(outcome.stations_m), step)) | {len(outcome.stations_m) - 1})
-    station_rows = [{
+    return rows
+
+
+def check_line(c: dict) -> str:
+    """The check as one line: eta = demand / capacity = 0.87 <= 1.00 -> OK."""
+    if c.get("utilisation") is None:
+        return f"{c['status']}"
+    rel = "≤" if c["utilisation"] <= 1.0 else ">"
+    return (f"η = {num(c['demand'], 4)} / {num(c['capacity'], 4)} = {num(c['utilisation'])} "
+            f"{rel} 1.00 → {c['status']}")
+
+
+def comparator_rows(results: dict) -> list[dict[str, Any]]:
+    rows = []
+    x = results["stations_m"]
+    for cid, comp in sorted(results.get("comparators", {}).items()):
+        for band, vals in comp["force_kN"].items():
+            finite = [(v, xi) for v, xi in zip(vals, x) if v is not None]
+            if finite:
+                v, at = max(finite)
+                rows.append({"id": cid, "band": band, "max_kN": v, "at_m": at, "notes": comp.get("notes", [])})
+    return rows
+
+
+def ijs_table(results: dict) -> dict[str, Any] | None:
+    """The intermediate jacking stations as a table (columns from the data), or None when the
+    results have no ``ijs`` key; ``rows`` is empty when the key says none are needed."""
+    if "ijs" not in results or results["ijs"] is None:
+        return None
+    data = results["ijs"]
+    items = data.get("stations", data.get("positions_m", [])) if isinstance(data, dict) else data
+    rows = [it if isinstance(it, dict) else {"position_m": it} for it in items or []]
+    if not rows and figures.ijs_positions(results):
+        rows = [{"position_m": x} for x in figures.ijs_positions(results)]
+    cols = list(dict.fromkeys(k for r in rows for k in r))
+    extra = {k: v for k, v in data.items() if not isinstance(v, (list, dict))} if isinstance(data, dict) else {}
+    return {"columns": cols, "rows": rows, "extra": extra}
+
+
+# ------------------------------------------------------------------------ basis, references
+def cited_text(outcome, results: dict) -> str:
+    parts = [m["provenance"] for m in outcome.models_used]
+    parts += [c.get("clause", "") for c in results["checks"]]
+    parts += [ref for t in traces_at(outcome, outcome.representative_index) for ref in t.references]
+    return " ".join(parts)
+
+
+def codes_cited(text: str) -> list[dict[str, str]]:
+    flat = re.sub(r"\s+", " ", text)
+    return [{"number": n, "title": t, "edition": e} for n, t, e in CODES
+            if re.sub(r"E$", "", n) in flat or n in flat]
+
+
+def project_sources(raw_text: str) -> list[dict[str, str]]:
+    """Sources the project file defines in its leading comments: ``[Tag] citation``."""
+    header = []
+    for line in raw_text.splitlines():
+        if not line.startswith("#"):
+            break
+        header.append(line.lstrip("# ").rstrip())
+    text = " ".join(header)
+    return [{"tag": m.group(1), "text": m.group(2).strip(" ;,")}
+            for m in re.finditer(r"\[([A-Za-z][\w\-]*)\]\s*([^\[]+)", text) if m.group(1).lower() != "assumption"]
+
+
+# ------------------------------------------------------------------------ assumptions
+def assumptions(inputs: list[dict]) -> tuple[list[dict], dict[str, str]]:
+    """Numbered assumptions: the core method ones, the project file's ``[assumption]`` values,
+    then every default that was applied. Returns (list, core key -> "A<n>")."""
+    out, ref = [], {}
+    for key, text, basis in CORE_ASSUMPTIONS:
+        ref[key] = f"A{len(out) + 1}"
+        out.append({"id": ref[key], "text": text, "basis": basis, "used_in": None})
+    for row in inputs:
+        if row["assumption"] or row["default"]:
+            aid = f"A{len(out) + 1}"
+            row["assumption_id"] = aid
+            what = f"{row['key']} = {row['value']} {row['unit']}".strip()
+            basis = (re.sub(r"(?i)\[assumption\]\s*", "", row["note"]) or "stated in the project file") if row["assumption"] \
+                else "pjreport default (not given in the project file)"
+            out.append({"id": aid, "text": what, "basis": basis, "used_in": row["anchor"]})
+    return out, ref
+
+
+# ------------------------------------------------------------------------ calculations
+def traces_at(outcome, i: int) -> list:
+    out = [res[i].trace for res in outcome.faces.values() if res[i].trace is not None]
+    out += [t for name in ("upper", "best", "lower") if (t := outcome.normal["results"][name].traces.get(i))]
+    if outcome.deviation.trace is not None:
+        out.append(outcome.deviation.trace)
+    return out
+
+
+def face_rows(outcome, registry, results: dict, i: int) -> list[dict[str, Any]]:
+    rows = []
+    for mid in outcome.faces:
+        m, r = registry.models["face_pressure"][mid], results["face"]["models"][mid]
+        rows.append({"id": mid, "title": m.title, "provisional": m.provisional, "governs": mid == outcome.face_primary,
+                     "pressure_kPa": r["pressure_kPa"][i], "force_kN": r["force_kN"][i],
+                     "min_support_kPa": r["min_support_kPa"][i], "blowout_kPa": r["blowout_kPa"][i]})
+    return rows
+
+
+def station_rows(outcome, results: dict, every_m: float = 25.0) -> list[dict[str, Any]]:
+    """About one row per ``every_m`` plus the stations of the maxima and the representative one."""
+    x = np.asarray(results["stations_m"], dtype=float)
+    marks = np.floor(x / every_m)
+    keep = {0, len(x) - 1, outcome.representative_index}
+    keep |= {int(k) for k in np.flatnonzero(np.diff(marks)) + 1}
+    keep |= {int(np.argmax(env["force_N"])) for env in outcome.envelopes.values()}
+    return [{
         "x": results["stations_m"][k], "cover": results["cover_m"][k], "face": results["face"]["force_kN"][k],
         "N_best": results["normal_force"]["kN_per_m"][k], "k": results["deviation_factor"][k],
         **{f"F_{n}": results["envelopes"][n]["force_kN"][k] for n in ("upper", "best", "lower")},
-    } for k in table_idx]
-    sections_html = []
-    for sid, section in sorted(registry.models["report_section"].items(), key=lambda kv: kv[1].order):
+    } for k in sorted(keep)]
+
+
+# ------------------------------------------------------------------------ figures, sensitivity
+def figure_context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
+    from pjreport import sensitivity
+
+    p = loaded.model
+    jack = p.machine.main_jack_capacity
+    normal = figures.normal_stress_figure(outcome, outcome.representative_index)
+    rows = sensitivity.tornado(loaded, registry)
+    best = sensitivity.for_envelope(rows, "best")
+    return {
+        "envelopes": figures.envelope_figure(results, p.pipe.allowable_jacking_force / 1e3, jack / 1e3 if jack else None),
+        "components": figures.components_figure(results, "best"),
+        "normal": normal[0] if normal else None, "normal_at_m": normal[1] if normal else None,
+        "tornado": figures.tornado_figure(best, results["envelopes"]["best"]["max_force_kN"], "best estimate"),
+        "sensitivity": rows,
+    }
+
+
+# ------------------------------------------------------------------------ plugin sections, provenance
+def plugin_sections(loaded, registry, outcome, results: dict) -> list[dict[str, Any]]:
+    out = []
+    for sid, section in sorted(registry.models["report_section"].items(), key=lambda kv: (kv[1].order, kv[0])):
         fragment = section.render({"loaded": loaded, "outcome": outcome, "results": results, "registry": registry})
         if fragment:
-            sections_html.append({"id": sid, "title": section.title, "html": fragment})
+            out.append({"id": sid, "title": section.title, "html": fragment,
+                        "provisional": bool(getattr(section, "provisional", False))})
+    return out
+
+
+def asset_hashes() -> dict[str, str]:
+    """SHA-256 (first 16 hex) of the template, stylesheet and fonts that shaped the report."""
+    root = templates_dir()
+    files = sorted(p for p in root.rglob("*") if p.is_file() and p.suffix in (".j2", ".css", ".ttf"))
+    return {str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()[:16] for p in files}
+
+
+def toc(extra: list[dict]) -> list[dict[str, str]]:
+    """Numbered sections in report order (anchor id, number, title)."""
+    main = [("summary", "Results summary"), ("basis", "Design basis"), ("inputs", "Inputs"),
+            ("assumptions", "Assumptions"), ("calculations", "Calculations"), ("figures", "Figures")]
+    main += [(f"sec-{s['id']}", s["title"]) for s in extra]
+    main += [("limitations", "Warnings and limitations"), ("references", "References")]
+    out = [{"id": a, "number": str(k + 1), "title": t} for k, (a, t) in enumerate(main)]
+    out += [{"id": a, "number": f"Appendix {n}", "title": t} for a, n, t in
+            (("appendix-a", "A", "Project file"), ("appendix-b", "B", "Provenance"), ("appendix-c", "C", "Plugins"))]
+    return out
+
+
+# ------------------------------------------------------------------------ the context
+def context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
+    p = loaded.model
+    i = outcome.representative_index
+    date = build_date(p)
+    raw_text = loaded.raw.decode("utf-8")
+    inputs = input_rows(p, loaded.data, raw_text)
+    assumption_list, aref = assumptions(inputs)
+    extra = plugin_sections(loaded, registry, outcome, results)
+    cited = cited_text(outcome, results)
     return {
-        "p": p, "title": p.report.title, "version": __version__, "date": build_date(p),
-        "results": results, "envelope_rows": envelope_rows, "face_rows": face_rows,
-        "checks": results["checks"], "warnings": results["warnings"],
-        "models_used": outcome.models_used, "inputs": input_rows(p, loaded.data), "traces": traces,
-        "station_rows": station_rows, "rep_station": float(outcome.stations_m[i]),
-        "primary_face": primary_face, "fig_envelopes": envelope_figure(fig_results),
-        "fig_normal": normal_stress_figure(outcome), "raw_project": loaded.raw.decode("utf-8"),
-        "short_hash": loaded.raw_sha256[:12], "provenance": results["provenance"], "plugins": registry.plugins,
-        "extra_sections": sections_html, "css": (templates_dir() / "report.css").read_text(),
-        "paper": p.report.paper,
+        "p": p, "title": p.report.title, "version": __version__, "date": date, "paper": p.report.paper,
+        "css": (templates_dir() / "report.css").read_text(), "short_hash": loaded.raw_sha256[:12],
+        "results": results, "revisions": revision_rows(p, date), "signatures": signature_rows(p, date),
+        "toc": toc(extra), "sec": {s["id"]: s for s in toc(extra)},
+        "envelope_rows": envelope_rows(outcome, results), "checks": results["checks"],
+        "check_lines": [check_line(c) for c in results["checks"]], "comparators": comparator_rows(results),
+        "ijs": ijs_table(results), "warnings": results["warnings"],
+        "models_used": outcome.models_used, "codes": codes_cited(cited),
+        "inputs": inputs, "assumptions": assumption_list, "aref": aref,
+        "traces": traces_at(outcome, i), "rep_station": float(outcome.stations_m[i]),
+        "face_rows": face_rows(outcome, registry, results, i), "station_rows": station_rows(outcome, results),
+        "n_stations": len(results["stations_m"]), "fig": figure_context(loaded, registry, outcome, results),
+        "extra_sections": extra, "provisional_models": [m for m in outcome.models_used if m["provisional"]],
+        "project_sources": project_sources(raw_text), "raw_project": raw_text, "project_file": loaded.path.name,
+        "provenance": results["provenance"], "plugins": registry.plugins, "assets": asset_hashes(),
     }
+
+
+def attachment_files(loaded, results: dict) -> list[tuple[str, bytes, str, str]]:
+    """The project file and results.json, byte-identical to the files written beside the PDF."""
+    from pjreport.results import dumps
+
+    return [
+        (loaded.path.name, loaded.raw, "Project file (input) of this report", "Source"),
+        ("results.json", dumps(results).encode("utf-8"), "Results (pjreport.results/1) of this report", "Data"),
+    ]
 
 
 def render(loaded, registry, outcome, results: dict, want_pdf: bool) -> tuple[str, bytes | None]:
     ctx = context(loaded, registry, outcome, results)
     html_text = render_html(ctx)
-    pdf = render_pdf(html_text, loaded.directory, [loaded.directory]) if want_pdf else None
+    pdf = None
+    if want_pdf:
+        pdf = render_pdf(html_text, loaded.directory, [loaded.directory],
+                         files=attachment_files(loaded, results), when=pdf_timestamp(ctx["date"]))
     return html_text, pdf
-
-
-def escape(s: str) -> str:
-    return html.escape(s)

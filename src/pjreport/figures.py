@@ -1,0 +1,197 @@
+"""Report figures: matplotlib -> inline SVG with selectable text in the bundled font.
+
+Determinism: fixed ``svg.hashsalt``, no date or creator metadata. Speed: WeasyPrint's
+SVG renderer is slow on big matplotlib output, so figures are lean (few artists, path
+simplification on, no per-point markers on dense series). Report-section plugins may
+use :func:`pyplot` and :func:`svg_of` to make figures that match.
+"""
+from __future__ import annotations
+
+import io
+import re
+from typing import Any, Iterable
+
+from markupsafe import Markup
+
+COLORS = {"upper": "#c0392b", "best": "#1f5fa8", "lower": "#27864a"}
+COMPARATOR_COLORS = ("#7a4fa3", "#b7791f", "#4a7f8c", "#8c4a6b")
+_FONT_FAMILY = "PJR Sans"  # the alias the report's @font-face rules define
+
+
+def pyplot():
+    """matplotlib.pyplot set up for report figures (Agg, bundled font, fixed SVG salt)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import font_manager
+
+    from pjreport.render import FIGURE_FONT, fonts_dir
+
+    path = str(fonts_dir() / FIGURE_FONT)
+    if path not in {f.fname for f in font_manager.fontManager.ttflist}:
+        font_manager.fontManager.addfont(path)
+    family = font_manager.FontProperties(fname=path).get_name()
+    matplotlib.rcParams.update({
+        "svg.hashsalt": "pjreport", "svg.fonttype": "none", "font.family": family, "font.size": 8,
+        "axes.grid": True, "grid.alpha": 0.3, "figure.dpi": 100, "axes.spines.top": False,
+        "axes.spines.right": False, "legend.frameon": False, "path.simplify": True,
+        "axes.titlesize": 9, "axes.unicode_minus": True,
+    })
+    return plt
+
+
+def svg_of(fig) -> Markup:
+    """Close ``fig`` and return its SVG for inlining (no prolog, no metadata, report font)."""
+    import matplotlib.pyplot as plt
+
+    buf = io.StringIO()
+    fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": None}, bbox_inches="tight")
+    plt.close(fig)
+    svg = buf.getvalue()
+    svg = svg[svg.index("<svg"):]  # drop the XML prolog and doctype for inlining
+    svg = re.sub(r"<metadata>.*?</metadata>\s*", "", svg, flags=re.S)
+    # matplotlib names the font's own family; the page defines it under pjreport's alias.
+    svg = re.sub(r"font-family: ?'[^']*'|font: ([0-9.]+px) '[^']*'",
+                 lambda m: f"font: {m.group(1)} '{_FONT_FAMILY}'" if m.group(1) else f"font-family: '{_FONT_FAMILY}'",
+                 svg)
+    return Markup(svg)
+
+
+# ------------------------------------------------------------------------ helpers for optional data
+def ijs_positions(results: dict) -> list[float]:
+    """Chainages of intermediate jacking stations in ``results["ijs"]``, whatever shape it has:
+    a list of numbers, a list of dicts (``position_m``/``chainage_m``/``at_m``/``x_m``), or a dict
+    with ``positions_m`` (or such lists per envelope). Absent or empty: []."""
+    return sorted({round(x, 6) for x in _positions(results.get("ijs"))})
+
+
+_POSITION_KEYS = ("position_m", "chainage_m", "at_m", "x_m", "station_m", "positions_m")
+
+
+def _positions(obj: Any) -> Iterable[float]:
+    if isinstance(obj, (int, float)) and not isinstance(obj, bool):
+        yield float(obj)
+    elif isinstance(obj, list):
+        for item in obj:
+            yield from _positions(item)
+    elif isinstance(obj, dict):
+        keys = [k for k in _POSITION_KEYS if k in obj]
+        if keys:
+            yield from _positions(obj[keys[0]])
+        else:
+            for v in obj.values():
+                if isinstance(v, (list, dict)):
+                    yield from _positions(v)
+
+
+def measured_series(results: dict) -> dict[str, list[float]] | None:
+    """A measured jacking log to overlay: ``results["measured"]`` or ``results["diagnosis"]["measured"]``
+    with ``distance_m`` and ``force_kN`` (issue 6 fills it); None when absent."""
+    for cand in (results.get("measured"), (results.get("diagnosis") or {}).get("measured")):
+        if isinstance(cand, dict) and cand.get("distance_m") and cand.get("force_kN"):
+            return {"distance_m": list(cand["distance_m"]), "force_kN": list(cand["force_kN"])}
+    return None
+
+
+# ------------------------------------------------------------------------ figures
+def envelope_figure(results: dict, allowable_kN: float, jack_kN: float | None = None) -> Markup:
+    """Jacking force versus drive length: envelopes, comparators, measured log, IJS, limits."""
+    plt = pyplot()
+    x = results["stations_m"]
+    fig, ax = plt.subplots(figsize=(7.0, 3.6))
+    for name, env in results["envelopes"].items():
+        ax.plot(x, env["force_kN"], color=COLORS.get(name, "k"), lw=1.6, label=f"{name} ({env['interface']})")
+    for k, (cid, comp) in enumerate(sorted(results.get("comparators", {}).items())):
+        color = COMPARATOR_COLORS[k % len(COMPARATOR_COLORS)]
+        for band, vals in comp["force_kN"].items():
+            ax.plot(x, vals, color=color, lw=0.9, ls="--" if band == "base" else ":",
+                    label=f"comparison: {cid} ({band})")
+    meas = measured_series(results)
+    if meas:
+        ax.plot(meas["distance_m"], meas["force_kN"], color="#222", lw=0, marker=".", ms=2.0, label="measured")
+    _limits(ax, allowable_kN, jack_kN)
+    _ijs_marks(ax, ijs_positions(results))
+    ax.set_xlabel("Drive length [m]")
+    ax.set_ylabel("Jacking force [kN]")
+    ax.set_xlim(0, max(x))
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=6.5, loc="upper left", ncol=2)
+    return svg_of(fig)
+
+
+def _limits(ax, allowable_kN: float, jack_kN: float | None) -> None:
+    ax.axhline(allowable_kN, color="k", lw=0.8, ls=(0, (1, 2)), label="allowable pipe force")
+    if jack_kN:
+        ax.axhline(jack_kN, color="#555", lw=0.8, ls="-.", label="main jack capacity")
+
+
+def _ijs_marks(ax, positions: list[float]) -> None:
+    for j, xp in enumerate(positions):
+        ax.axvline(xp, color="#444", lw=0.8, ls="--", label="intermediate jacking station" if j == 0 else None)
+        ax.annotate(f"IJS {j + 1}", (xp, 1.0), xycoords=("data", "axes fraction"), fontsize=6.5,
+                    ha="left", va="top", xytext=(2, -2), textcoords="offset points")
+
+
+def components_figure(results: dict, envelope: str = "best") -> Markup:
+    """Stacked components of one envelope: face, friction and (when the results give it) gradient."""
+    plt = pyplot()
+    x = results["stations_m"]
+    env = results["envelopes"][envelope]
+    layers = [("face", results["face"]["force_kN"], "#8a8a8a"), ("friction", env["friction_kN"], COLORS["best"])]
+    if env.get("gradient_kN"):
+        layers.append(("gradient (pipe weight downslope)", env["gradient_kN"], "#d9a441"))
+    fig, ax = plt.subplots(figsize=(7.0, 2.8))
+    ax.stackplot(x, *[v for _, v, _ in layers], labels=[n for n, _, _ in layers],
+                 colors=[c for _, _, c in layers], alpha=0.85, lw=0)
+    for name in ("upper", "lower"):
+        if name in results["envelopes"]:
+            ax.plot(x, results["envelopes"][name]["force_kN"], color=COLORS[name], lw=0.9, label=f"total, {name}")
+    ax.set_xlabel("Drive length [m]")
+    ax.set_ylabel("Force [kN]")
+    ax.set_xlim(0, max(x))
+    ax.legend(fontsize=6.5, loc="upper left")
+    ax.set_title(f"Components of the {envelope} envelope", loc="left")
+    return svg_of(fig)
+
+
+def normal_stress_figure(outcome, index: int) -> tuple[Markup, float] | None:
+    """Normal stress around the circumference at the station nearest ``index`` that has a
+    distribution (0° = crown, clockwise); None when the backend gives none."""
+    dists = {name: res.distributions for name, res in outcome.normal["results"].items() if res.distributions}
+    if not dists:
+        return None
+    avail = sorted(set().union(*(d.keys() for d in dists.values())))
+    i = min(avail, key=lambda k: (abs(k - index), k))
+    plt = pyplot()
+    fig = plt.figure(figsize=(3.4, 3.4))
+    ax = fig.add_subplot(projection="polar")
+    ax.set_theta_zero_location("N")
+    ax.set_theta_direction(-1)
+    for name, d in dists.items():
+        if i in d:
+            ax.plot(d[i]["angle_rad"], d[i]["stress_Pa"] / 1e3, color=COLORS.get(name, "k"), lw=1.2, label=name)
+    ax.set_title("Normal stress on the pipe [kPa]", fontsize=8)
+    ax.legend(fontsize=6.5, loc="lower left", bbox_to_anchor=(-0.15, -0.12))
+    return svg_of(fig), float(outcome.stations_m[i])
+
+
+def tornado_figure(rows: list[dict], base_kN: float, label: str) -> Markup:
+    """Horizontal bars: max force with each input at its low and high value, widest on top."""
+    plt = pyplot()
+    rows = sorted(rows, key=lambda r: r["swing_kN"])
+    fig, ax = plt.subplots(figsize=(6.4, 0.45 * len(rows) + 0.9))
+    for k, r in enumerate(rows):
+        for val, color in ((r["low_kN"], "#6b9bd1"), (r["high_kN"], "#c0392b")):
+            ax.barh(k, val - base_kN, left=base_kN, color=color, height=0.55)
+    ax.set_yticks(range(len(rows)), [f"{r['label']} ({r['range']})" for r in rows])
+    ax.axvline(base_kN, color="k", lw=0.8)
+    ax.set_xlabel(f"Maximum jacking force, {label} [kN]")
+    ax.grid(axis="y", visible=False)
+    from matplotlib.patches import Patch
+
+    ax.legend(handles=[Patch(color="#6b9bd1", label="input at low value"),
+                       Patch(color="#c0392b", label="input at high value")], fontsize=6.5, loc="lower right")
+    span = max([abs(r[k] - base_kN) for r in rows for k in ("low_kN", "high_kN")] + [1e-9 * max(base_kN, 1.0)])
+    ax.set_xlim(base_kN - 1.15 * span, base_kN + 1.15 * span)
+    return svg_of(fig)

@@ -1,0 +1,143 @@
+"""Sensitivity of the maximum jacking force to the main inputs (data of the tornado figure).
+
+Each input is set to a low and a high value in a copy of the validated project
+(``model_copy(update=...)``) and the whole pipeline is run again, so the figure shows
+what the models actually do, interactions included. One analytical run takes a few
+tens of milliseconds, so the ten extra runs cost well under a second; a slow
+(simulation) backend would make them expensive, see docs/report.md.
+
+The friction coefficient is not a project input but a table value: when the friction
+table has a ``band`` option (low/base/high) its bands are used, otherwise every mu is
+scaled by 0.9 and 1.1 through a wrapped table.
+"""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+REL = 0.10  # relative variation of unit weight, overcut and cover
+DPHI_DEG = 2.0  # friction angle variation, degrees
+
+
+@dataclass(frozen=True)
+class Variation:
+    label: str
+    range: str  # what low / high mean, shown in the figure and the table
+    low: Callable[[Any, Any], tuple]  # (project, registry) -> (project, registry override or None)
+    high: Callable[[Any, Any], tuple]
+
+
+def _layers(p, fn):
+    layers = [fn(layer) for layer in p.soil.layers]
+    return p.model_copy(update={"soil": p.soil.model_copy(update={"layers": layers})})
+
+
+def _unit_weight(f: float):
+    def apply(p):
+        def one(layer):
+            sat = None if layer.unit_weight_saturated is None else layer.unit_weight_saturated * f
+            return layer.model_copy(update={"unit_weight": layer.unit_weight * f, "unit_weight_saturated": sat})
+        return _layers(p, one), None
+    return apply
+
+
+def _friction_angle(d_deg: float):
+    def apply(p):
+        d = math.radians(d_deg)
+        return _layers(p, lambda layer: layer.model_copy(update={"friction_angle": max(0.0, layer.friction_angle + d)})), None
+    return apply
+
+
+def _overcut(f: float):
+    return lambda p: (p.model_copy(update={"machine": p.machine.model_copy(update={"overcut": p.machine.overcut * f})}), None)
+
+
+def _cover(f: float):
+    def apply(p):
+        st = [s.model_copy(update={"cover": s.cover * f}) for s in p.alignment.stations]
+        return p.model_copy(update={"alignment": p.alignment.model_copy(update={"stations": st})}), None
+    return apply
+
+
+class _ScaledFriction:
+    """A friction table whose every mu is multiplied by ``factor`` (for tables without bands)."""
+
+    def __init__(self, inner, factor: float):
+        self._inner, self._factor = inner, factor
+
+    def __getattr__(self, name):
+        return getattr(self._inner, name)
+
+    def coefficient(self, query, options):
+        v = self._inner.coefficient(query, options)
+        return dataclasses.replace(v, mu=v.mu * self._factor)
+
+
+def _friction(p, registry, which: str):
+    ref = p.models.friction_table
+    if "band" in type(ref).model_fields:
+        band = {"low": "low", "high": "high"}[which]
+        return p.model_copy(update={"models": p.models.model_copy(update={
+            "friction_table": ref.model_copy(update={"band": band})})}), None
+    factor = 1.0 - REL if which == "low" else 1.0 + REL
+    reg = copy.copy(registry)
+    reg.models = dict(registry.models)
+    reg.models["friction_table"] = dict(registry.models["friction_table"])
+    reg.models["friction_table"][ref.id] = _ScaledFriction(registry.models["friction_table"][ref.id], factor)
+    return p, reg
+
+
+def variations(p) -> list[Variation]:
+    pct = f"±{REL * 100:.0f} %"
+    has_band = "band" in type(p.models.friction_table).model_fields
+    return [
+        Variation("interface friction μ", "table band low / high" if has_band else pct,
+                  lambda q, r: _friction(q, r, "low"), lambda q, r: _friction(q, r, "high")),
+        Variation("soil unit weight γ", pct, _adapt(_unit_weight(1 - REL)), _adapt(_unit_weight(1 + REL))),
+        Variation("friction angle φ′", f"±{DPHI_DEG:g}°", _adapt(_friction_angle(-DPHI_DEG)), _adapt(_friction_angle(DPHI_DEG))),
+        Variation("overcut", pct, _adapt(_overcut(1 - REL)), _adapt(_overcut(1 + REL))),
+        Variation("cover H", pct, _adapt(_cover(1 - REL)), _adapt(_cover(1 + REL))),
+    ]
+
+
+def _adapt(fn):
+    return lambda p, registry: fn(p)
+
+
+def _max_forces(loaded, p, registry) -> dict[str, float]:
+    from pjreport import pipeline
+    from pjreport.cache import DiskCache
+    from pjreport.contracts import RunContext
+
+    variant = copy.copy(loaded)
+    variant.model = p
+    ctx = RunContext(seed=p.seed, cache=DiskCache(enabled=False), project_dir=str(loaded.directory))
+    out = pipeline.run(variant, registry, ctx)
+    return {name: float(np.max(env["force_N"])) / 1e3 for name, env in out.envelopes.items()}
+
+
+def _with_default(pair, registry):
+    p, override = pair
+    return p, override or registry
+
+
+def tornado(loaded, registry) -> list[dict[str, Any]]:
+    """Rows: label, range, and per envelope the max force (kN) at the low and high input."""
+    rows = []
+    for v in variations(loaded.model):
+        lo = _max_forces(loaded, *_with_default(v.low(loaded.model, registry), registry))
+        hi = _max_forces(loaded, *_with_default(v.high(loaded.model, registry), registry))
+        rows.append({"label": v.label, "range": v.range, "low": lo, "high": hi,
+                     "swing": {k: abs(hi[k] - lo[k]) for k in lo}})
+    return rows
+
+
+def for_envelope(rows: list[dict], name: str) -> list[dict]:
+    """The rows of one envelope in the shape :func:`pjreport.figures.tornado_figure` wants."""
+    return [{"label": r["label"], "range": r["range"], "low_kN": r["low"][name], "high_kN": r["high"][name],
+             "swing_kN": r["swing"][name]} for r in rows]
