@@ -119,6 +119,9 @@ def _shown(value: Any, dim) -> tuple[str, str]:
     return str(value), ""
 
 
+SKIP = {"project"}  # document data, shown on the cover and in the title block
+
+
 def input_rows(model: BaseModel, raw_data: dict, raw_text: str = "") -> list[dict[str, Any]]:
     """Every scalar input: key, symbol, description, shown value and unit, source, default flag."""
     notes = comments(raw_text)
@@ -127,6 +130,8 @@ def input_rows(model: BaseModel, raw_data: dict, raw_text: str = "") -> list[dic
     def walk(obj: BaseModel, path: str, raw: Any):
         for name, info in type(obj).model_fields.items():
             key = info.alias or name
+            if not path and key in SKIP:
+                continue
             value = getattr(obj, name)
             sub = f"{path}.{key}" if path else key
             raw_sub = raw.get(key) if isinstance(raw, dict) else None

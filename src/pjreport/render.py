@@ -94,6 +94,21 @@ def num(x: Any, digits: int = 3) -> str:
     return s.replace(",", "\u2009")
 
 
+def css_string(text: Any) -> Markup:
+    """A CSS string literal for margin-box content. Every character outside plain
+    letters, digits and a few punctuation marks is a hex escape, so no user string can
+    end the string, the rule or the <style> element."""
+    out = []
+    for ch in str(text):
+        if ch == "\n":
+            out.append("\\A ")
+        elif ch.isalnum() or ch in " .,:;-_/()#'+%·–":
+            out.append(ch)
+        else:
+            out.append(f"\\{ord(ch):x} ")
+    return Markup('"' + "".join(out) + '"')
+
+
 def jinja_env():
     import jinja2
 
@@ -105,6 +120,7 @@ def jinja_env():
     )
     env.filters["math"] = mathfmt
     env.filters["num"] = num
+    env.filters["css_string"] = css_string
     return env
 
 

@@ -74,6 +74,17 @@ def signature_rows(p, date: str) -> list[dict[str, str]]:
     ]
 
 
+def title_block(p, title: str, date: str, short_hash: str) -> dict[str, str]:
+    """Lines of the running title block (left and right box) and of the page footer."""
+    pr = p.project
+    roles = f"Originator: {pr.originator or '–'} · Checker: {pr.checker or '–'} · Approver: {pr.approver or '–'}"
+    return {
+        "tb_left": f"{pr.name}\n{pr.location or pr.client or '–'} · {title}\n{roles}",
+        "tb_right": f"Doc. {pr.document_number or '–'} · Rev. {pr.revision}\n{date}\n{pr.status.upper()}",
+        "foot": f"{pr.document_number or pr.name} · input {short_hash} · {pr.status}",
+    }
+
+
 # ------------------------------------------------------------------------ summary
 def envelope_rows(outcome, results: dict) -> list[dict[str, Any]]:
     rows = []
@@ -277,6 +288,7 @@ def context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
         "extra_sections": extra, "provisional_models": [m for m in outcome.models_used if m["provisional"]],
         "project_sources": project_sources(raw_text), "raw_project": raw_text, "project_file": loaded.path.name,
         "provenance": results["provenance"], "plugins": registry.plugins, "assets": asset_hashes(),
+        **title_block(p, p.report.title, date, loaded.raw_sha256[:12]),
     }
 
 
