@@ -135,7 +135,8 @@ def input_rows(model: BaseModel, raw_data: dict, raw_text: str = "") -> list[dic
             value = getattr(obj, name)
             sub = f"{path}.{key}" if path else key
             raw_sub = raw.get(key) if isinstance(raw, dict) else None
-            given = isinstance(raw, dict) and key in raw
+            # a model given by name ("rankine") sets its id and nothing else
+            given = (isinstance(raw, dict) and key in raw) or (isinstance(raw, str) and key == "id")
             if isinstance(value, BaseModel):
                 walk(value, sub, raw_sub)
             elif isinstance(value, list) and value and isinstance(value[0], BaseModel):

@@ -169,8 +169,16 @@ def write_web_fonts() -> list[Path]:
     return out
 
 
+@lru_cache(maxsize=8)
+def _cmap(file: str) -> frozenset[str]:
+    from fontTools.ttLib import TTFont
+
+    return frozenset(chr(c) for c in TTFont(fonts_dir() / file, lazy=True).getBestCmap())
+
+
 @lru_cache(maxsize=32)
 def _font_data(file: str, extra: frozenset[str]) -> str:
+    extra = extra & _cmap(file)  # subsetting again helps only if the full font has the glyphs
     data = web_font_path(file).read_bytes() if not extra else subset_woff(file, REPERTOIRE | extra)
     return base64.b64encode(data).decode("ascii")
 

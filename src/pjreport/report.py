@@ -164,20 +164,31 @@ def project_sources(raw_text: str) -> list[dict[str, str]]:
 
 # ------------------------------------------------------------------------ assumptions
 def assumptions(inputs: list[dict]) -> tuple[list[dict], dict[str, str]]:
-    """Numbered assumptions: the core method ones, the project file's ``[assumption]`` values,
-    then every default that was applied. Returns (list, core key -> "A<n>")."""
+    """Numbered assumptions: the core method ones, each ``[assumption]`` value of the project
+    file, then the defaults pjreport applied, one per input group (``machine``,
+    ``models.normal_force``...). Sets ``assumption_id`` on the input rows; returns
+    (list, core key -> "A<n>")."""
     out, ref = [], {}
     for key, text, basis in CORE_ASSUMPTIONS:
         ref[key] = f"A{len(out) + 1}"
         out.append({"id": ref[key], "text": text, "basis": basis, "used_in": None})
     for row in inputs:
-        if row["assumption"] or row["default"]:
-            aid = f"A{len(out) + 1}"
+        if row["assumption"]:
+            row["assumption_id"] = f"A{len(out) + 1}"
+            basis = re.sub(r"(?i)\[assumption\]\s*", "", row["note"]) or "stated in the project file"
+            out.append({"id": row["assumption_id"], "text": f"{row['key']} = {row['value']} {row['unit']}".strip(),
+                        "basis": basis, "used_in": row["anchor"]})
+    groups: dict[str, list[dict]] = {}
+    for row in inputs:
+        if row["default"]:
+            groups.setdefault(row["key"].rsplit(".", 1)[0] if "." in row["key"] else "(top level)", []).append(row)
+    for group, rows in groups.items():
+        aid = f"A{len(out) + 1}"
+        for row in rows:
             row["assumption_id"] = aid
-            what = f"{row['key']} = {row['value']} {row['unit']}".strip()
-            basis = (re.sub(r"(?i)\[assumption\]\s*", "", row["note"]) or "stated in the project file") if row["assumption"] \
-                else "pjreport default (not given in the project file)"
-            out.append({"id": aid, "text": what, "basis": basis, "used_in": row["anchor"]})
+        values = "; ".join(f"{r['key'].rsplit('.', 1)[-1]} = {r['value']} {r['unit']}".strip() for r in rows)
+        out.append({"id": aid, "text": f"Defaults of {group}: {values}", "basis": "pjreport defaults (not given in the project file)",
+                    "used_in": rows[0]["anchor"]})
     return out, ref
 
 
@@ -200,9 +211,18 @@ def face_rows(outcome, registry, results: dict, i: int) -> list[dict[str, Any]]:
     return rows
 
 
-def station_rows(outcome, results: dict, every_m: float = 25.0) -> list[dict[str, Any]]:
-    """About one row per ``every_m`` plus the stations of the maxima and the representative one."""
+def table_spacing(length_m: float, rows: int = 20) -> float:
+    """A round spacing (10, 25, 50, 100 m ...) giving about ``rows`` rows."""
+    for step in (5.0, 10.0, 25.0, 50.0, 100.0, 250.0, 500.0):
+        if length_m / step <= rows:
+            return step
+    return length_m / rows
+
+
+def station_rows(outcome, results: dict, every_m: float | None = None) -> list[dict[str, Any]]:
+    """One row per ``every_m`` plus the stations of the maxima and the representative one."""
     x = np.asarray(results["stations_m"], dtype=float)
+    every_m = every_m or table_spacing(float(x[-1] - x[0]))
     marks = np.floor(x / every_m)
     keep = {0, len(x) - 1, outcome.representative_index}
     keep |= {int(k) for k in np.flatnonzero(np.diff(marks)) + 1}
@@ -284,6 +304,7 @@ def context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
         "inputs": inputs, "assumptions": assumption_list, "aref": aref,
         "traces": traces_at(outcome, i), "rep_station": float(outcome.stations_m[i]),
         "face_rows": face_rows(outcome, registry, results, i), "station_rows": station_rows(outcome, results),
+        "table_spacing": table_spacing(float(outcome.stations_m[-1] - outcome.stations_m[0])),
         "n_stations": len(results["stations_m"]), "fig": figure_context(loaded, registry, outcome, results),
         "extra_sections": extra, "provisional_models": [m for m in outcome.models_used if m["provisional"]],
         "project_sources": project_sources(raw_text), "raw_project": raw_text, "project_file": loaded.path.name,
