@@ -4,6 +4,7 @@ table in the DOM, nothing on the console. `.ci/run` installs Debian's chromium."
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -73,3 +74,15 @@ def test_console_errors_are_detected(tmp_path):
     page.write_text("<!DOCTYPE html><p>x</p><script>console.error('boom')</script>")
     run = chromium(page.as_uri(), "--dump-dom", tmp=tmp_path)
     assert any("boom" in line for line in console_lines(run.stderr))
+
+
+def test_phone_width_has_no_horizontal_page_scroll(report_html, tmp_path):
+    """Readable on a phone: wide tables scroll inside themselves, the page does not.
+    A probe copy of the page (the report itself has no script) reports the widths."""
+    probe = tmp_path / "probe.html"
+    script = ("<script>addEventListener('load', () => { const d = document.documentElement;"
+              " document.body.setAttribute('data-widths', d.scrollWidth + ' ' + d.clientWidth); });</script></body>")
+    probe.write_text(report_html.read_text().replace("</body>", script))
+    run = chromium(probe.as_uri(), "--window-size=390,844", "--dump-dom", tmp=tmp_path)
+    scroll, client = map(int, re.search(r'data-widths="(\d+) (\d+)"', run.stdout).groups())
+    assert scroll <= client, f"page is {scroll} px wide in a {client} px viewport"

@@ -173,3 +173,11 @@ def test_figures_have_selectable_text_in_the_bundled_font(out):
     for svg in svgs:
         assert "<text" in svg and "PJR Sans" in svg
         assert "font-family: 'DejaVu" not in svg
+
+
+def test_letter_paper_by_option(tmp_path):
+    project = tmp_path / "letter.toml"
+    project.write_text(EXAMPLE.read_text().replace('paper = "A4"', 'paper = "Letter"'))
+    out = build(project, tmp_path / "out", "pdf")
+    box = pypdf.PdfReader(str(out / "report.pdf")).pages[0].mediabox
+    assert (round(float(box.width)), round(float(box.height))) == (612, 792)
