@@ -258,3 +258,20 @@ def test_ijs_in_other_shapes(computed):
     assert ijs_positions({}) == []
     html = render_with(computed, ijs=[])
     assert "None required by the models used." in html
+
+
+def test_sensitivity_reruns_the_pipeline_around_the_reported_case(computed):
+    from pjreport import sensitivity
+
+    registry, loaded, _, results = computed
+    base = sensitivity._max_forces(loaded, loaded.model, registry)  # the lean copy changes nothing
+    for name, env in results["envelopes"].items():
+        assert base[name] == pytest.approx(env["max_force_kN"], rel=1e-5)
+    rows = {r["label"]: r for r in sensitivity.tornado(loaded, registry)}
+    assert len(rows) == 5
+    mu = rows["interface friction μ"]
+    assert mu["low"]["best"] < base["best"] < mu["high"]["best"]
+    gamma = rows["soil unit weight γ"]
+    assert gamma["low"]["upper"] < base["upper"] < gamma["high"]["upper"]
+    phi = rows["friction angle φ′"]  # more friction angle, more arching, less load on the pipe
+    assert phi["high"]["upper"] < base["upper"] < phi["low"]["upper"]

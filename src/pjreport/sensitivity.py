@@ -109,13 +109,19 @@ def _adapt(fn):
     return lambda p, registry: fn(p)
 
 
+def _lean(p):
+    """Only what the envelopes need: the governing face model, no comparators."""
+    models = p.models.model_copy(update={"face_pressure": p.models.face_pressure[:1], "comparators": []})
+    return p.model_copy(update={"models": models})
+
+
 def _max_forces(loaded, p, registry) -> dict[str, float]:
     from pjreport import pipeline
     from pjreport.cache import DiskCache
     from pjreport.contracts import RunContext
 
     variant = copy.copy(loaded)
-    variant.model = p
+    variant.model = _lean(p)
     ctx = RunContext(seed=p.seed, cache=DiskCache(enabled=False), project_dir=str(loaded.directory))
     out = pipeline.run(variant, registry, ctx)
     return {name: float(np.max(env["force_N"])) / 1e3 for name, env in out.envelopes.items()}
