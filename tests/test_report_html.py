@@ -91,6 +91,14 @@ def test_html_is_self_contained(built):
     assert "<link" not in html.lower()
 
 
+def test_ids_are_unique_and_every_link_has_a_target(built):
+    html, _ = built
+    ids = re.findall(r'\sid="([^"]+)"', html)
+    assert len(ids) == len(set(ids)), sorted({i for i in ids if ids.count(i) > 1})[:10]
+    targets = set(re.findall(r'(?:href="#|url\(#)([^")]+)', html))
+    assert targets <= set(ids), sorted(targets - set(ids))[:10]
+
+
 def test_summary_table_equals_results_json(built):
     html, results = built
     rows = {r[0]: r for r in table(html, "summary-table")[1:]}

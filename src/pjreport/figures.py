@@ -51,11 +51,27 @@ def svg_of(fig) -> Markup:
     svg = buf.getvalue()
     svg = svg[svg.index("<svg"):]  # drop the XML prolog and doctype for inlining
     svg = re.sub(r"<metadata>.*?</metadata>\s*", "", svg, flags=re.S)
+    svg = _scope_ids(svg)
     # matplotlib names the font's own family; the page defines it under pjreport's alias.
     svg = re.sub(r"font-family: ?'[^']*'|font: ([0-9.]+px) '[^']*'",
                  lambda m: f"font: {m.group(1)} '{_FONT_FAMILY}'" if m.group(1) else f"font-family: '{_FONT_FAMILY}'",
                  svg)
     return Markup(svg)
+
+
+def _scope_ids(svg: str) -> str:
+    """Make the figure's ids unique in the page: matplotlib numbers them per figure
+    (axes_1, line2d_1...), so several inline figures would repeat ids (invalid HTML, a
+    wrong clip path in the browser, a PDF anchor each in WeasyPrint). Ids nothing refers
+    to are dropped; the rest get a prefix derived from the figure's content."""
+    import hashlib
+
+    prefix = "f" + hashlib.sha1(svg.encode()).hexdigest()[:8] + "-"
+    refs = set(re.findall(r'url\(#([^)]+)\)|href="#([^"]+)"', svg))
+    refs = {a or b for a, b in refs}
+    svg = re.sub(r'\sid="([^"]+)"', lambda m: f' id="{prefix}{m.group(1)}"' if m.group(1) in refs else "", svg)
+    svg = re.sub(r"url\(#([^)]+)\)", lambda m: f"url(#{prefix}{m.group(1)})", svg)
+    return re.sub(r'href="#([^"]+)"', lambda m: f'href="#{prefix}{m.group(1)}"', svg)
 
 
 # ------------------------------------------------------------------------ helpers for optional data

@@ -266,7 +266,7 @@ def plugin_sections(loaded, registry, outcome, results: dict) -> list[dict[str, 
 def asset_hashes() -> dict[str, str]:
     """SHA-256 (first 16 hex) of the template, stylesheet and fonts that shaped the report."""
     root = templates_dir()
-    files = sorted(p for p in root.rglob("*") if p.is_file() and p.suffix in (".j2", ".css", ".ttf"))
+    files = sorted(p for p in root.rglob("*") if p.is_file() and p.suffix in (".j2", ".css", ".ttf", ".woff"))
     return {str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()[:16] for p in files}
 
 
