@@ -195,9 +195,27 @@ def assumptions(inputs: list[dict]) -> tuple[list[dict], dict[str, str]]:
 # ------------------------------------------------------------------------ calculations
 def traces_at(outcome, i: int) -> list:
     out = [res[i].trace for res in outcome.faces.values() if res[i].trace is not None]
-    out += [t for name in ("upper", "best", "lower") if (t := outcome.normal["results"][name].traces.get(i))]
+    out += _merge_same(t for name in ("upper", "best", "lower") if (t := outcome.normal["results"][name].traces.get(i)))
     if outcome.deviation.trace is not None:
         out.append(outcome.deviation.trace)
+    return out
+
+
+def _merge_same(traces) -> list:
+    """Envelopes whose worked steps are identical (e.g. arching for sand and for the mixture)
+    are shown once, titled with all their names: "Normal force N' (sand, mixture)"."""
+    import dataclasses
+
+    out: list = []
+    for t in traces:
+        twin = next((k for k, o in enumerate(out) if o.steps == t.steps), None)
+        if twin is None:
+            out.append(t)
+            continue
+        a, b = out[twin].title, t.title
+        if a.endswith(")") and "(" in b:
+            merged = a[:-1] + ", " + b[b.rindex("(") + 1:]
+            out[twin] = dataclasses.replace(out[twin], title=merged)
     return out
 
 
