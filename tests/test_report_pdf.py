@@ -181,3 +181,21 @@ def test_letter_paper_by_option(tmp_path):
     out = build(project, tmp_path / "out", "pdf")
     box = pypdf.PdfReader(str(out / "report.pdf")).pages[0].mediabox
     assert (round(float(box.width)), round(float(box.height))) == (612, 792)
+
+
+def test_builds_in_separate_processes_match_without_source_date_epoch(tmp_path):
+    """The report date (project date) pins every timestamp, fonts included, even
+    without SOURCE_DATE_EPOCH; separate processes also vary the string hash seed."""
+    import os
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "SOURCE_DATE_EPOCH"}
+    digests = []
+    for k, seed in enumerate(("1", "2")):
+        out = tmp_path / f"p{k}"
+        cmd = [sys.executable, "-c", "from pjreport.cli import main; main()",
+               "build", str(EXAMPLE), "-o", str(out), "--format", "pdf", "-q"]
+        run = subprocess.run(cmd, env=dict(env, PYTHONHASHSEED=seed), capture_output=True, text=True, timeout=300)
+        assert run.returncode in (0, 1), run.stderr
+        digests.append(hashlib.sha256((out / "report.pdf").read_bytes()).hexdigest())
+    assert digests[0] == digests[1]

@@ -17,6 +17,7 @@ same input are byte-identical.
 from __future__ import annotations
 
 import base64
+import contextlib
 import datetime as dt
 import html
 import io
@@ -247,6 +248,21 @@ def pdf_timestamp(date_text: str) -> dt.datetime:
         return dt.datetime(1970, 1, 1, tzinfo=dt.timezone.utc)
 
 
+@contextlib.contextmanager
+def pinned_epoch(when: dt.datetime):
+    """SOURCE_DATE_EPOCH = the report date while WeasyPrint runs, unless the caller set it:
+    WeasyPrint turns the WOFF fonts into TTF with fontTools, which stamps the font's
+    ``head.modified`` with this variable or else with the current time."""
+    if "SOURCE_DATE_EPOCH" in os.environ:
+        yield
+        return
+    os.environ["SOURCE_DATE_EPOCH"] = str(int(when.timestamp()))
+    try:
+        yield
+    finally:
+        del os.environ["SOURCE_DATE_EPOCH"]
+
+
 def attachments(files: list[tuple[str, bytes, str, str]], when: dt.datetime) -> list:
     """(name, bytes, description, AF relationship) -> WeasyPrint attachments with pinned dates."""
     from weasyprint import Attachment
@@ -264,8 +280,9 @@ def render_pdf(html_text: str, base_dir: Path, allowed: list[Path],
     fetcher = RestrictedFetcher([templates_dir(), *allowed]).make()
     when = when or pdf_timestamp("")
     try:
-        doc = weasyprint.HTML(string=html_text, base_url=str(base_dir) + os.sep, url_fetcher=fetcher)
-        return doc.write_pdf(pdf_variant="pdf/a-3u", attachments=attachments(list(files), when))
+        with pinned_epoch(when):
+            doc = weasyprint.HTML(string=html_text, base_url=str(base_dir) + os.sep, url_fetcher=fetcher)
+            return doc.write_pdf(pdf_variant="pdf/a-3u", attachments=attachments(list(files), when))
     except FatalURLFetchingError as exc:
         raise InputError(f"report asset refused: {exc}",
                          hint="reports may use only data: URLs and files in the project folder") from None
