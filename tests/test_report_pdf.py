@@ -98,9 +98,10 @@ def test_every_page_has_page_n_of_m_and_the_title_block(pages, results):
         assert "input " + results["provenance"]["input_sha256"][:12] in text
 
 
-def test_contents_page_numbers_point_at_the_headings(pages):
-    contents = page_with(pages, "Contents")
-    entries = re.findall(r"((?:\d+|Appendix [A-C]:) [A-Z][A-Za-z ]+?) \.{4,} ?(\d+)", contents)
+def test_contents_page_numbers_point_at_the_headings(reader, pages):
+    k = next(i for i, p in enumerate(pages) if "Contents" in p)
+    layout = reader.pages[k].extract_text(extraction_mode="layout")
+    entries = re.findall(r"^\s*((?:\d+|Appendix [A-C]:) [A-Z][A-Za-z ]+?)\s{2,}(\d+)\s*$", layout, flags=re.M)
     assert len(entries) >= 10
     for title, page in entries:
         assert title in pages[int(page) - 1], (title, page)
