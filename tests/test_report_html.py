@@ -283,3 +283,19 @@ def test_sensitivity_reruns_the_pipeline_around_the_reported_case(computed):
     assert gamma["low"]["upper"] < base["upper"] < gamma["high"]["upper"]
     phi = rows["friction angle φ′"]  # more friction angle, more arching, less load on the pipe
     assert phi["high"]["upper"] < base["upper"] < phi["low"]["upper"]
+
+
+def test_stacked_figure_points_redraw_the_series_within_tolerance():
+    import math
+
+    import numpy as np
+
+    from pjreport.figures import keep_points
+
+    x = [float(i) for i in range(300)]
+    series = [[math.sin(v / 20) * 100 for v in x], [v * 2 + (50 if v > 120 else 0) for v in x]]
+    idx = keep_points(x, series, rel_tol=1e-3)
+    assert idx[0] == 0 and idx[-1] == 299 and len(idx) < 150
+    for y in series:
+        redrawn = np.interp(x, [x[i] for i in idx], [y[i] for i in idx])
+        assert np.max(np.abs(redrawn - y)) <= 1e-3 * (max(y) - min(y)) + 1e-9

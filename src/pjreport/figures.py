@@ -149,20 +149,43 @@ def _ijs_marks(ax, positions: list[float]) -> None:
                     ha="left", va="top", xytext=(2, -2), textcoords="offset points")
 
 
+def keep_points(x: list[float], series: list[list[float]], rel_tol: float = 1e-3) -> list[int]:
+    """Indices that redraw every series within ``rel_tol`` of its range (Ramer-Douglas-Peucker).
+    Filled areas are not simplified by matplotlib, and WeasyPrint parses every point."""
+    keep = {0, len(x) - 1}
+    for y in series:
+        tol = rel_tol * (max(y) - min(y) or 1.0)
+        stack = [(0, len(x) - 1)]
+        while stack:
+            a, b = stack.pop()
+            if b - a < 2:
+                continue
+            slope = (y[b] - y[a]) / ((x[b] - x[a]) or 1.0)
+            k, dev = max(((i, abs(y[i] - y[a] - slope * (x[i] - x[a]))) for i in range(a + 1, b)), key=lambda t: t[1])
+            if dev > tol:
+                keep.add(k)
+                stack += [(a, k), (k, b)]
+    return sorted(keep)
+
+
 def components_figure(results: dict, envelope: str = "best") -> Markup:
     """Stacked components of one envelope: face, friction and (when the results give it) gradient."""
     plt = pyplot()
-    x = results["stations_m"]
     env = results["envelopes"][envelope]
     layers = [("face", results["face"]["force_kN"], "#8a8a8a"), ("friction", env["friction_kN"], COLORS["best"])]
     if env.get("gradient_kN"):
         layers.append(("gradient (pipe weight downslope)", env["gradient_kN"], "#d9a441"))
+    totals = [[sum(v[i] for _, v, _ in layers[:k + 1]) for i in range(len(results["stations_m"]))] for k in range(len(layers))]
+    idx = keep_points(results["stations_m"], totals)
+    x = [results["stations_m"][i] for i in idx]
+    layers = [(n, [v[i] for i in idx], c) for n, v, c in layers]
     fig, ax = plt.subplots(figsize=(7.0, 2.8))
     ax.stackplot(x, *[v for _, v, _ in layers], labels=[n for n, _, _ in layers],
                  colors=[c for _, _, c in layers], alpha=0.85, lw=0)
     for name in ("upper", "lower"):
         if name in results["envelopes"]:
-            ax.plot(x, results["envelopes"][name]["force_kN"], color=COLORS[name], lw=0.9, label=f"total, {name}")
+            ax.plot(results["stations_m"], results["envelopes"][name]["force_kN"], color=COLORS[name], lw=0.9,
+                    label=f"total, {name}")
     ax.set_xlabel("Drive length [m]")
     ax.set_ylabel("Force [kN]")
     ax.set_xlim(0, max(x))
