@@ -258,16 +258,18 @@ def figure_context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
 
     p = loaded.model
     jack = p.machine.main_jack_capacity
-    normal = figures.normal_stress_figure(outcome, outcome.representative_index)
-    rows = sensitivity.tornado(loaded, registry)
-    best = sensitivity.for_envelope(rows, "best")
-    return {
+    pending = sensitivity.tornado_async(loaded, registry)  # before matplotlib is imported
+    out = {
         "envelopes": figures.envelope_figure(results, p.pipe.allowable_jacking_force / 1e3, jack / 1e3 if jack else None),
         "components": figures.components_figure(results, "best"),
-        "normal": normal[0] if normal else None, "normal_at_m": normal[1] if normal else None,
-        "tornado": figures.tornado_figure(best, results["envelopes"]["best"]["max_force_kN"], "best estimate"),
-        "sensitivity": rows,
     }
+    normal = figures.normal_stress_figure(outcome, outcome.representative_index)
+    out.update(normal=normal[0] if normal else None, normal_at_m=normal[1] if normal else None)
+    rows = pending()
+    best = sensitivity.for_envelope(rows, "best")
+    out["tornado"] = figures.tornado_figure(best, results["envelopes"]["best"]["max_force_kN"], "best estimate")
+    out["sensitivity"] = rows
+    return out
 
 
 # ------------------------------------------------------------------------ plugin sections, provenance

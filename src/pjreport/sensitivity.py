@@ -147,3 +147,40 @@ def for_envelope(rows: list[dict], name: str) -> list[dict]:
     """The rows of one envelope in the shape :func:`pjreport.figures.tornado_figure` wants."""
     return [{"label": r["label"], "range": r["range"], "low_kN": r["low"][name], "high_kN": r["high"][name],
              "swing_kN": r["swing"][name]} for r in rows]
+
+
+def tornado_async(loaded, registry) -> Callable[[], list[dict[str, Any]]]:
+    """Start :func:`tornado` in a forked child, so its reruns use the second core while
+    the other figures are drawn; call the result to wait for the rows. Without fork
+    (Windows, macOS default) the rows are computed here and now."""
+    import multiprocessing as mp
+
+    if "fork" not in mp.get_all_start_methods():
+        rows = tornado(loaded, registry)
+        return lambda: rows
+    ctx = mp.get_context("fork")
+    recv, send = ctx.Pipe(duplex=False)
+    child = ctx.Process(target=_child, args=(send, loaded, registry), daemon=True)
+    child.start()
+    send.close()
+
+    def wait() -> list[dict[str, Any]]:
+        try:
+            rows = recv.recv()
+        except EOFError:  # the child died without an answer: compute here
+            rows = None
+        child.join()
+        if isinstance(rows, BaseException):
+            raise rows
+        return rows if rows is not None else tornado(loaded, registry)
+
+    return wait
+
+
+def _child(send, loaded, registry) -> None:
+    try:
+        send.send(tornado(loaded, registry))
+    except BaseException as exc:  # the parent re-raises it
+        send.send(exc)
+    finally:
+        send.close()
