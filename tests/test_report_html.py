@@ -299,3 +299,11 @@ def test_stacked_figure_points_redraw_the_series_within_tolerance():
     for y in series:
         redrawn = np.interp(x, [x[i] for i in idx], [y[i] for i in idx])
         assert np.max(np.abs(redrawn - y)) <= 1e-3 * (max(y) - min(y)) + 1e-9
+
+
+def test_background_returns_the_result_or_raises_the_error():
+    from pjreport import background
+
+    assert background.start(sorted, [3, 1, 2])() == [1, 2, 3]
+    with pytest.raises(ZeroDivisionError):
+        background.start(divmod, 1, 0)()

@@ -258,18 +258,16 @@ def figure_context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
 
     p = loaded.model
     jack = p.machine.main_jack_capacity
-    pending = sensitivity.tornado_async(loaded, registry)  # before matplotlib is imported
-    out = {
+    normal = figures.normal_stress_figure(outcome, outcome.representative_index)
+    rows = sensitivity.tornado(loaded, registry)
+    best = sensitivity.for_envelope(rows, "best")
+    return {
         "envelopes": figures.envelope_figure(results, p.pipe.allowable_jacking_force / 1e3, jack / 1e3 if jack else None),
         "components": figures.components_figure(results, "best"),
+        "normal": normal[0] if normal else None, "normal_at_m": normal[1] if normal else None,
+        "tornado": figures.tornado_figure(best, results["envelopes"]["best"]["max_force_kN"], "best estimate"),
+        "sensitivity": rows,
     }
-    normal = figures.normal_stress_figure(outcome, outcome.representative_index)
-    out.update(normal=normal[0] if normal else None, normal_at_m=normal[1] if normal else None)
-    rows = pending()
-    best = sensitivity.for_envelope(rows, "best")
-    out["tornado"] = figures.tornado_figure(best, results["envelopes"]["best"]["max_force_kN"], "best estimate")
-    out["sensitivity"] = rows
-    return out
 
 
 # ------------------------------------------------------------------------ plugin sections, provenance
@@ -303,7 +301,8 @@ def toc(extra: list[dict]) -> list[dict[str, str]]:
 
 
 # ------------------------------------------------------------------------ the context
-def context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
+def context(loaded, registry, outcome, results: dict, fig: dict | None = None) -> dict[str, Any]:
+    """The template's data; ``fig`` is :func:`figure_context` when already computed."""
     p = loaded.model
     i = outcome.representative_index
     date = build_date(p)
@@ -325,7 +324,8 @@ def context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
         "traces": traces_at(outcome, i), "rep_station": float(outcome.stations_m[i]),
         "face_rows": face_rows(outcome, registry, results, i), "station_rows": station_rows(outcome, results),
         "table_spacing": table_spacing(float(outcome.stations_m[-1] - outcome.stations_m[0])),
-        "n_stations": len(results["stations_m"]), "fig": figure_context(loaded, registry, outcome, results),
+        "n_stations": len(results["stations_m"]),
+        "fig": fig if fig is not None else figure_context(loaded, registry, outcome, results),
         "extra_sections": extra, "provisional_models": [m for m in outcome.models_used if m["provisional"]],
         "project_sources": project_sources(raw_text), "raw_project": raw_text, "project_file": loaded.path.name,
         "provenance": results["provenance"], "plugins": registry.plugins, "assets": asset_hashes(),
@@ -343,8 +343,21 @@ def attachment_files(loaded, results: dict) -> list[tuple[str, bytes, str, str]]
     ]
 
 
+def warm_up_weasyprint() -> None:
+    """Import WeasyPrint and lay out a line (Pango, fontconfig, cffi types): about half a
+    second that overlaps with the figures being drawn in the child process."""
+    import weasyprint
+
+    weasyprint.HTML(string="<p>pjreport</p>").render()
+
+
 def render(loaded, registry, outcome, results: dict, want_pdf: bool) -> tuple[str, bytes | None]:
-    ctx = context(loaded, registry, outcome, results)
+    from pjreport import background
+
+    figs = background.start(figure_context, loaded, registry, outcome, results)
+    if want_pdf:
+        warm_up_weasyprint()
+    ctx = context(loaded, registry, outcome, results, fig=figs())
     html_text = render_html(ctx)
     pdf = None
     if want_pdf:

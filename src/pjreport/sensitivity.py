@@ -3,8 +3,9 @@
 Each input is set to a low and a high value in a copy of the validated project
 (``model_copy(update=...)``) and the whole pipeline is run again, so the figure shows
 what the models actually do, interactions included. One analytical run takes a few
-tens of milliseconds, so the ten extra runs cost well under a second; a slow
-(simulation) backend would make them expensive, see docs/report.md.
+tens of milliseconds, so the ten extra runs cost well under a second (and run beside
+WeasyPrint's start-up, see pjreport.background); a slow (simulation) backend would make
+them expensive, see docs/report.md.
 
 The friction coefficient is not a project input but a table value: when the friction
 table has a ``band`` option (low/base/high) its bands are used, otherwise every mu is
@@ -148,39 +149,3 @@ def for_envelope(rows: list[dict], name: str) -> list[dict]:
     return [{"label": r["label"], "range": r["range"], "low_kN": r["low"][name], "high_kN": r["high"][name],
              "swing_kN": r["swing"][name]} for r in rows]
 
-
-def tornado_async(loaded, registry) -> Callable[[], list[dict[str, Any]]]:
-    """Start :func:`tornado` in a forked child, so its reruns use the second core while
-    the other figures are drawn; call the result to wait for the rows. Without fork
-    (Windows, macOS default) the rows are computed here and now."""
-    import multiprocessing as mp
-
-    if "fork" not in mp.get_all_start_methods():
-        rows = tornado(loaded, registry)
-        return lambda: rows
-    ctx = mp.get_context("fork")
-    recv, send = ctx.Pipe(duplex=False)
-    child = ctx.Process(target=_child, args=(send, loaded, registry), daemon=True)
-    child.start()
-    send.close()
-
-    def wait() -> list[dict[str, Any]]:
-        try:
-            rows = recv.recv()
-        except EOFError:  # the child died without an answer: compute here
-            rows = None
-        child.join()
-        if isinstance(rows, BaseException):
-            raise rows
-        return rows if rows is not None else tornado(loaded, registry)
-
-    return wait
-
-
-def _child(send, loaded, registry) -> None:
-    try:
-        send.send(tornado(loaded, registry))
-    except BaseException as exc:  # the parent re-raises it
-        send.send(exc)
-    finally:
-        send.close()

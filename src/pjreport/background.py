@@ -1,0 +1,50 @@
+"""Run one function in a forked child process while the caller goes on.
+
+The report uses it to draw the figures (matplotlib, and the sensitivity reruns) on the
+second core while WeasyPrint starts up in the parent. Where fork is not available
+(Windows, macOS default) the function simply runs at once, in process.
+"""
+from __future__ import annotations
+
+import multiprocessing as mp
+from typing import Any, Callable
+
+TIMEOUT_S = 600.0  # a child stuck this long (e.g. a lock inherited mid-use) is replaced by in-process work
+
+
+def start(fn: Callable[..., Any], *args: Any) -> Callable[[], Any]:
+    """Begin ``fn(*args)``; the returned function waits for and returns its result
+    (re-raising its exception). The result must pickle."""
+    if "fork" not in mp.get_all_start_methods():
+        value = fn(*args)
+        return lambda: value
+    ctx = mp.get_context("fork")
+    recv, send = ctx.Pipe(duplex=False)
+    child = ctx.Process(target=_run, args=(send, fn, args), daemon=True)
+    child.start()
+    send.close()
+
+    def wait() -> Any:
+        try:
+            if not recv.poll(TIMEOUT_S):
+                child.kill()
+                raise EOFError
+            ok, value = recv.recv()
+        except EOFError:  # the child died or hung without an answer: do the work here
+            ok, value = True, fn(*args)
+        child.join()
+        recv.close()
+        if not ok:
+            raise value
+        return value
+
+    return wait
+
+
+def _run(send, fn, args) -> None:
+    try:
+        send.send((True, fn(*args)))
+    except BaseException as exc:  # handed to the parent, which re-raises it
+        send.send((False, exc))
+    finally:
+        send.close()
