@@ -9,7 +9,8 @@ reconstruction of the design notes (domain reference 1.2), labelled as such:
    l = D tan(45 - phi/2)
 2. arch half-span: transverse b1 = D/2 + D tan(45 - phi/2) (default) or longitudinal b1 = l/2
 3. arch height h_a = b1 / f, firmness f = tan(phi) (+ c / sigma'_v,crown when cohesive)
-4. deep cover (H >= k_d h_a): q = gamma' h_a; shallow: q = sigma'_v,crown (overburden + surcharge)
+4. deep cover (H >= k_d h_a, k_d = 1 by default as in the worked example of the notes, option up to 2.5):
+   q = gamma' h_a; shallow: q = sigma'_v,crown (overburden + surcharge)
 5. sigma'_h(z) = K (q + gamma' z) below the crown, K = Ka (default) or K0
 6. face average p = K (q + gamma' D/2) + u_axis + dp;  F = p pi D^2 / 4
 
@@ -34,7 +35,9 @@ class Options(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
     arch_span: Literal["transverse", "longitudinal"] = "transverse"
     earth_pressure_coefficient: Literal["Ka", "K0"] = "Ka"
-    deep_cover_factor: float = Field(2.0, ge=1.0, le=2.5, description="k_d: the arch forms if H >= k_d h_a")
+    # k_d = 1 reproduces the worked example of the reconstruction (h_a = 5.49 m < H = 9 m -> arch);
+    # the classic rule of thumb asks for 2 to 2.5.
+    deep_cover_factor: float = Field(1.0, ge=1.0, le=2.5, description="k_d: the arch forms if H >= k_d h_a")
 
 
 class ModifiedProtodyakonov:

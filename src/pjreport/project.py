@@ -16,7 +16,7 @@ import typing
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, create_model, model_validator
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, create_model, model_validator
 
 from pjreport.errors import InputError
 from pjreport.units import Angle, Force, Length, Pressure, Ratio, UnitWeight
@@ -24,14 +24,21 @@ from pjreport.units import Angle, Force, Length, Pressure, Ratio, UnitWeight
 STRICT = ConfigDict(extra="forbid", frozen=True)
 
 
-def _plausible(value: float, lo: float, hi: float, what: str, hint_unit: str) -> float:
-    if not lo <= value <= hi:
-        raise ValueError(
-            f"{value:g} {hint_unit} is implausible for {what} (expected {lo:g} to {hi:g} {hint_unit}); "
-            f"write the unit explicitly, e.g. '{value:g} k{hint_unit}'" if value < lo else
-            f"{value:g} {hint_unit} is implausible for {what} (expected {lo:g} to {hi:g} {hint_unit})"
-        )
-    return value
+def within(lo: float, hi: float, what: str, unit: str, scale: float = 1.0):
+    """AfterValidator: a plausibility range, so a plain number in the wrong unit is caught at its key."""
+
+    def check(v: float | None) -> float | None:
+        if v is None:
+            return v
+        if not lo <= v <= hi:
+            shown = v * scale
+            msg = f"{shown:g} {unit} is outside the plausible range {lo * scale:g} to {hi * scale:g} {unit} for {what}"
+            if v < lo and unit.startswith("N") and v * 1e3 >= lo:
+                msg += f"; write the unit explicitly, e.g. '{shown:g} k{unit}'"
+            raise ValueError(msg)
+        return v
+
+    return AfterValidator(check)
 
 
 class ProjectInfo(BaseModel):
@@ -52,23 +59,14 @@ class ProjectInfo(BaseModel):
 
 class Pipe(BaseModel):
     model_config = STRICT
-    inner_diameter: Length = Field(description="pipe inner diameter [m]")
-    wall_thickness: Length = Field(description="pipe wall thickness [m]")
-    segment_length: Length = Field(description="length of one pipe segment [m]")
+    inner_diameter: Annotated[Length, within(0.1, 6.0, "a jacking pipe", "m")] = Field(description="pipe inner diameter [m]")
+    wall_thickness: Annotated[Length, within(0.005, 1.0, "a pipe wall", "m")] = Field(description="pipe wall thickness [m]")
+    segment_length: Annotated[Length, within(0.5, 12.0, "a pipe segment", "m")] = Field(description="length of one pipe segment [m]")
     material: Literal["concrete", "steel", "grp", "vitrified_clay"] = "concrete"
-    unit_weight: UnitWeight = Field(25e3, description="unit weight of the pipe wall material [N/m^3]")
-    allowable_jacking_force: Force = Field(description="allowable axial jacking force of the pipe [N]")
-
-    @model_validator(mode="after")
-    def _check(self):
-        for name, lo, hi in (("inner_diameter", 0.1, 6.0), ("wall_thickness", 0.005, 1.0), ("segment_length", 0.5, 12.0)):
-            v = getattr(self, name)
-            if not lo <= v <= hi:
-                raise ValueError(f"{name} = {v:g} m is outside {lo:g}-{hi:g} m")
-        _plausible(self.unit_weight, 5e3, 9e4, "a pipe unit weight", "N/m^3")
-        if self.allowable_jacking_force <= 0:
-            raise ValueError("allowable_jacking_force must be > 0")
-        return self
+    unit_weight: Annotated[UnitWeight, within(5e3, 9e4, "a pipe material", "N/m^3")] = Field(
+        25e3, description="unit weight of the pipe wall material [N/m^3]")
+    allowable_jacking_force: Annotated[Force, within(1e3, 1e9, "an allowable jacking force", "N")] = Field(
+        description="allowable axial jacking force of the pipe [N]")
 
     @property
     def outer_diameter(self) -> float:
@@ -138,25 +136,22 @@ class Layer(BaseModel):
     top: Length = Field(description="depth of the layer top below ground surface [m]")
     bottom: Length = Field(description="depth of the layer bottom below ground surface [m]")
     soil_class: Literal["gravel", "sand", "silt", "clay", "rock"] = "sand"
-    unit_weight: UnitWeight = Field(description="moist unit weight above the water table [N/m^3]")
-    unit_weight_saturated: UnitWeight | None = Field(None, description="saturated unit weight (default: unit_weight)")
-    friction_angle: Angle = Field(description="effective friction angle [deg]")
+    unit_weight: Annotated[UnitWeight, within(1e4, 2.8e4, "a soil", "N/m^3")] = Field(
+        description="moist unit weight above the water table [N/m^3]")
+    unit_weight_saturated: Annotated[UnitWeight, within(1e4, 2.8e4, "a soil", "N/m^3")] | None = Field(
+        None, description="saturated unit weight (default: unit_weight)")
+    friction_angle: Annotated[Angle, within(0.0, math.radians(60), "a friction angle", "deg", 180 / math.pi)] = Field(
+        description="effective friction angle [deg]")
     cohesion: Pressure = Field(0.0, description="effective cohesion [Pa]")
     undrained_strength: Pressure | None = Field(None, description="undrained shear strength c_u [Pa] (clays)")
     e50: Pressure | None = Field(None, description="secant modulus at 50 % of peak [Pa]")
-    relative_density: Ratio | None = Field(None, description="relative density (0-1, or '70 %')")
+    relative_density: Annotated[Ratio, within(0.0, 1.0, "a relative density", "-")] | None = Field(
+        None, description="relative density (0-1, or '70 %')")
 
     @model_validator(mode="after")
     def _check(self):
         if not self.bottom > self.top:
-            raise ValueError("bottom must be deeper than top")
-        _plausible(self.unit_weight, 1e4, 2.8e4, "a soil unit weight", "N/m^3")
-        if self.unit_weight_saturated is not None:
-            _plausible(self.unit_weight_saturated, 1e4, 2.8e4, "a saturated unit weight", "N/m^3")
-        if not 0 <= self.friction_angle < math.radians(60):
-            raise ValueError(f"friction_angle {math.degrees(self.friction_angle):g} deg is outside 0-60 deg")
-        if self.relative_density is not None and not 0 <= self.relative_density <= 1:
-            raise ValueError("relative_density must be between 0 and 1 (or a percentage)")
+            raise ValueError(f"bottom ({self.bottom:g} m) must be deeper than top ({self.top:g} m)")
         return self
 
 
@@ -194,12 +189,8 @@ class Lubrication(BaseModel):
     model_config = STRICT
     sand_slurry_mass_ratio: Annotated[float, BeforeValidator(_mass_ratio), Field(ge=0.0, le=1.0)] = Field(
         0.5, description="best-estimate interface: 'm_sand:m_slurry' (e.g. '1:1') or sand mass fraction 0-1")
-    lubricant_unit_weight: UnitWeight = Field(10.5e3, description="unit weight of the slurry in the annulus [N/m^3]")
-
-    @model_validator(mode="after")
-    def _check(self):
-        _plausible(self.lubricant_unit_weight, 9e3, 1.6e4, "a slurry unit weight", "N/m^3")
-        return self
+    lubricant_unit_weight: Annotated[UnitWeight, within(9e3, 1.6e4, "a slurry", "N/m^3")] = Field(
+        10.5e3, description="unit weight of the slurry in the annulus [N/m^3]")
 
 
 class ReportOptions(BaseModel):

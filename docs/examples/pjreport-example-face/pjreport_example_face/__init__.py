@@ -1,0 +1,1 @@
+"""Example third-party pjreport plugin package."""
