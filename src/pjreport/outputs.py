@@ -6,6 +6,8 @@ import os
 import tempfile
 from pathlib import Path
 
+from pjreport.errors import UsageError
+
 
 class AtomicOutputs:
     """Collect outputs in a staging directory; ``commit()`` renames them into ``outdir``."""
@@ -17,7 +19,12 @@ class AtomicOutputs:
 
     def _stage_dir(self) -> Path:
         if self._tmpdir is None:
-            self.outdir.mkdir(parents=True, exist_ok=True)
+            try:
+                self.outdir.mkdir(parents=True, exist_ok=True)
+            except (FileExistsError, NotADirectoryError):
+                raise UsageError(f"output folder {self.outdir} is an existing file") from None
+            except PermissionError:
+                raise UsageError(f"output folder {self.outdir}: permission denied") from None
             self._tmpdir = Path(tempfile.mkdtemp(prefix=".pjreport-", dir=self.outdir))
         return self._tmpdir
 
