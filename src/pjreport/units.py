@@ -22,11 +22,13 @@ from pydantic import BeforeValidator, WithJsonSchema
 
 @lru_cache(maxsize=1)
 def registry():
-    """The package's one pint registry, created on first use (it costs ~0.3 s)."""
+    """The package's one pint registry, created on first use (0.5-1 s)."""
     import pint
 
-    ureg = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
-    return ureg
+    try:  # the parsed-definitions cache halves start-up; fall back where the cache folder is not writable
+        return pint.UnitRegistry(autoconvert_offset_to_baseunit=True, cache_folder=":auto:")
+    except OSError:
+        return pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
 
 
 @dataclass(frozen=True)
