@@ -129,7 +129,7 @@ class TerzaghiArching:
             wnet[i] = abs(W - U) if options.include_pipe_weight else 0.0
             N[i] = math.pi * s.pipe_outer_diameter_m * (sv[i] + sh[i]) / 2.0 + wnet[i]
             modes.append("arching (full contact)")
-        for i in {0, n // 2, n - 1}:
+        for i in sorted(set(ctx.trace_indices) or {n - 1}):
             traces[i] = self.trace(sections[i], case, options, buoyant)
             if not buoyant:
                 theta = np.linspace(0.0, 2 * np.pi, 73)

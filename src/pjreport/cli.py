@@ -198,7 +198,15 @@ def plugins(as_json: Annotated[bool, typer.Option("--json", help="Machine-readab
                 typer.echo(f"    {kind:15s} {m['id']}{flag}")
 
 
-def _register_plugin_commands():
+_COMMANDS_REGISTERED = False
+
+
+def register_plugin_commands() -> None:
+    """Let plugins add commands (datasette's register_commands pattern); idempotent."""
+    global _COMMANDS_REGISTERED
+    if _COMMANDS_REGISTERED:
+        return
+    _COMMANDS_REGISTERED = True
     try:
         _registry().pm.hook.pjreport_register_commands(app=app)
     except PjreportError:
@@ -206,9 +214,9 @@ def _register_plugin_commands():
 
 
 def main():
-    # Plugin commands are added before typer parses argv (datasette's register_commands pattern).
-    if len(sys.argv) > 1 and sys.argv[1] not in ("--help", "--version", "build", "validate", "schema", "plugins"):
-        _register_plugin_commands()
+    # Plugin commands must exist before typer parses argv; core commands need no plugin import for that.
+    if len(sys.argv) < 2 or sys.argv[1] not in ("--version", "build", "validate", "schema", "plugins"):
+        register_plugin_commands()
     try:
         app()
     except PjreportError as exc:  # errors raised before a command's own guard

@@ -195,6 +195,7 @@ class RunContext:
     progress: Callable[[str, float], None] = lambda label, fraction: None
     warnings: list[str] = field(default_factory=list)
     cache_hits: list[str] = field(default_factory=list)
+    trace_indices: tuple[int, ...] = ()  # sections the report works in full (models trace these)
 
     def rng(self, stream: str) -> np.random.Generator:
         """An independent generator per named stream, derived from the project seed."""

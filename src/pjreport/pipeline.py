@@ -129,6 +129,7 @@ def run(loaded, registry, ctx: RunContext) -> Outcome:
     p = loaded.model
     sections = build_sections(p)
     x = np.array([s.chainage_m for s in sections])
+    ctx.trace_indices = (representative_index(p, x),)
     models_used = []
 
     def use(kind: str, ref) -> tuple[Any, Any]:
