@@ -3,8 +3,10 @@
     k_alpha(alpha) = 1 + 0.025 alpha[deg]      on 0 <= alpha <= 2 deg (1.05 at 2 deg)
 
 alpha is the angular deviation between consecutive segments at a section:
-the design joint angle on straights plus the planned curve's l / R (segment length
-over radius) on curves. Beyond 2 deg the line is extrapolated and flagged.
+the joint angle plus the planned curve's l / R (segment length over radius) on curves.
+The joint angle is the one derived from ``[alignment] survey`` offsets where a survey
+covers the station (it replaces the design allowance there), else the design
+``joint_angle``. Beyond 2 deg the line is extrapolated and flagged.
 [source: Ji, Ni & Barla 2019 quote k_alpha up to 1.05 at 2 deg from the design table of
 Ji, Zhao et al. 2019; the linear interpolation is a reconstruction of the design
 notes, domain reference section 4.] The table can be replaced by option.
@@ -39,12 +41,16 @@ class Options(BaseModel):
 
 def section_angle_rad(s: Section) -> float:
     curve = s.segment_length_m / s.curve_radius_m if math.isfinite(s.curve_radius_m) else 0.0
-    return s.joint_angle_rad + curve
+    return joint_angle_rad(s) + curve
+
+
+def joint_angle_rad(s: Section) -> float:
+    return s.survey_joint_angle_rad if s.survey_joint_angle_rad is not None else s.joint_angle_rad
 
 
 class AngularTable:
     id = "angular_table"
-    version = "1.0.0"
+    version = "1.1.0"
     title = "Angular deviation factor table (1.05 at 2 deg)"
     provenance = "Ji, Ni & Barla 2019 citing the design table of Ji, Zhao et al. 2019; linear form [reconstruction]"
     provisional = True
@@ -62,8 +68,9 @@ class AngularTable:
                   references=["Ji, Ni & Barla (2019) section 4.2"])
         if sections:
             s = sections[i]
-            t.add("Angular deviation between segments", "alpha", "alpha_joint + l/R",
-                  f"{math.degrees(s.joint_angle_rad):.3f} deg + {s.segment_length_m:.2f} m / "
+            t.add("Angular deviation between segments", "alpha",
+                  "alpha_survey + l/R" if s.survey_joint_angle_rad is not None else "alpha_joint + l/R",
+                  f"{math.degrees(joint_angle_rad(s)):.3f} deg + {s.segment_length_m:.2f} m / "
                   + (f"{s.curve_radius_m:.1f} m" if math.isfinite(s.curve_radius_m) else "inf"), alpha[i], "deg")
             t.add("Deviation factor", "k_alpha", "interp(alpha; table)", f"alpha = {alpha[i]:.3f} deg", k[i], "-",
                   note="extrapolated beyond the table" if outside[i] else "")

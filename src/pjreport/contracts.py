@@ -153,6 +153,7 @@ class Section:
     joint_angle_rad: float  # angular deviation between consecutive segments
     lubricant_unit_weight: float  # N/m^3 of the slurry in the annulus
     face_support_margin_Pa: float  # operating margin added to the support pressure
+    survey_joint_angle_rad: float | None = None  # joint angle from [alignment] survey offsets; None: no survey here
 
     @property
     def axis_depth_m(self) -> float:
@@ -195,6 +196,7 @@ class RunContext:
     progress: Callable[[str, float], None] = lambda label, fraction: None
     warnings: list[str] = field(default_factory=list)
     cache_hits: list[str] = field(default_factory=list)
+    face_force_N: Any = None  # governing face force per station (np.ndarray), set before comparators run
 
     def rng(self, stream: str) -> np.random.Generator:
         """An independent generator per named stream, derived from the project seed."""
@@ -283,6 +285,7 @@ class CheckResult:
     note: str = ""
     envelope: str = ""
     location_m: float | None = None
+    data: dict[str, Any] = field(default_factory=dict)  # extra plain-JSON results, e.g. {"ijs": {...}}
 
 
 @dataclass
@@ -338,6 +341,14 @@ class FrictionTable(Model, Protocol):
 
 @runtime_checkable
 class DeviationModel(Model, Protocol):
+    """A factor k_alpha per station scales the friction rate.
+
+    Optional: a model whose effect depends on the thrust itself (the capstan curve model)
+    also defines ``friction_integral(x, rate_N_per_m, mu, face_force_N, sections, options)``
+    returning the friction force at the jacks for every advance (N, per station); the
+    pipeline then uses it instead of the trapezoidal integral of ``rate``.
+    """
+
     def factors(self, sections: Sequence[Section], options: BaseModel) -> DeviationResult: ...
 
 

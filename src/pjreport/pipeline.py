@@ -85,9 +85,28 @@ def _piecewise(items, x, attr, default):
     return default
 
 
+def survey_joint_angles(survey, segment_length: float) -> tuple[np.ndarray, np.ndarray]:
+    """Joint angle between segments from surveyed offsets: (chainages, angles in rad).
+
+    At each inner survey point the deflection between the chords to its neighbours
+    (3D: chainage, horizontal, vertical offset) spread over the mean chord gives the
+    curvature; times the segment length l it is the angle per joint:
+    alpha_i = theta_i l / ((dx_i-1 + dx_i) / 2). The end points have no deflection (0).
+    """
+    pts = np.array([[q.chainage, q.horizontal, q.vertical] for q in survey], dtype=float)
+    chords = np.diff(pts, axis=0)
+    lengths = np.linalg.norm(chords, axis=1)
+    cosines = np.einsum("ij,ij->i", chords[:-1], chords[1:]) / (lengths[:-1] * lengths[1:])
+    theta = np.arccos(np.clip(cosines, -1.0, 1.0))
+    mean_chord = 0.5 * (np.diff(pts[:, 0])[:-1] + np.diff(pts[:, 0])[1:])
+    angles = np.concatenate([[0.0], theta * segment_length / mean_chord, [0.0]])
+    return pts[:, 0], angles
+
+
 def build_sections(p) -> list[Section]:
     ground = ground_of(p)
     x = station_grid(p)
+    survey = survey_joint_angles(p.alignment.survey, p.pipe.segment_length) if p.alignment.survey else None
     chain = [s.chainage for s in p.alignment.stations]
     cover = [s.cover for s in p.alignment.stations]
     od = p.pipe.outer_diameter
@@ -102,8 +121,26 @@ def build_sections(p) -> list[Section]:
             overcut_m=p.machine.overcut, slope=_piecewise(p.alignment.gradients, xi, "slope", 0.0),
             curve_radius_m=_piecewise(p.alignment.curves, xi, "radius", math.inf),
             joint_angle_rad=p.alignment.joint_angle, lubricant_unit_weight=p.lubrication.lubricant_unit_weight,
-            face_support_margin_Pa=p.machine.face_support_margin))
+            face_support_margin_Pa=p.machine.face_support_margin,
+            survey_joint_angle_rad=_survey_angle_at(survey, float(xi))))
     return out
+
+
+def _survey_angle_at(survey, xi: float) -> float | None:
+    if survey is None or not survey[0][0] <= xi <= survey[0][-1]:
+        return None
+    return float(np.interp(xi, *survey))
+
+
+def gradient_component(sections: list[Section], x: np.ndarray) -> np.ndarray:
+    """Axial component of the pipe weight, integrated along the string (N per advance).
+
+    w_g = W sin(atan(slope)): upslope (slope > 0) adds to the jacking force, downslope
+    reduces it. The full wall weight W is used: fluid pressure on the barrel acts normal
+    to the axis, so buoyancy has no axial component along the string [reconstruction].
+    """
+    w = np.array([s.pipe_weight_N_per_m * math.sin(math.atan(s.slope)) for s in sections])
+    return cumulative_trapezoid(w, x)
 
 
 def cumulative_trapezoid(y: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -152,7 +189,8 @@ def run(loaded, registry, ctx: RunContext) -> Outcome:
     if deviation.extrapolated.any():
         ctx.warn(f"deviation factor extrapolated beyond its table at {int(deviation.extrapolated.sum())} stations")
     nf_model, nf_ref = use("normal_force", p.models.normal_force)
-    soil_class = sections[0].layer_at_axis.soil_class
+    gradient = gradient_component(sections, x)
+    friction_integral = getattr(dev_model, "friction_integral", None)
     envelopes, normal = {}, {"backend": nf_ref.id, "by_envelope": {}, "results": {}}
     for k, (name, state) in enumerate(ENVELOPES.items()):
         fraction = {"upper": 1.0, "best": p.lubrication.sand_slurry_mass_ratio, "lower": 0.0}[name]
@@ -165,19 +203,24 @@ def run(loaded, registry, ctx: RunContext) -> Outcome:
         mus = [fric_model.coefficient(_query(s, state, fraction), fric_ref) for s in sections]
         mu = np.array([m.mu for m in mus])
         f = deviation.factor * mu * N
-        friction = cumulative_trapezoid(f, x)
+        if callable(friction_integral):
+            friction = _finite(f"friction ({name}, {dev_ref.id})", friction_integral(x, f, mu, face_force, sections, dev_ref))
+        else:
+            friction = cumulative_trapezoid(f, x)
         envelopes[name] = {
             "interface": state.value, "sand_mass_fraction": fraction, "mu": mu, "friction_value": mus[-1],
-            "friction_N_per_m": f, "friction_N": friction, "force_N": face_force + friction,
+            "friction_N_per_m": f, "friction_N": friction, "gradient_N": gradient,
+            "force_N": face_force + friction + gradient,
         }
         normal["by_envelope"][name] = N
         normal["results"][name] = nres
     normal["N_per_m"] = normal["by_envelope"]["best"]
     _check_order(envelopes, x, ctx)
 
-    results_view = {"stations_m": x, "envelopes": envelopes,
+    results_view = {"stations_m": x, "envelopes": envelopes, "face_force_N": face_force,
                     "inputs": {"allowable_jacking_force_N": p.pipe.allowable_jacking_force,
-                               "main_jack_capacity_N": p.machine.main_jack_capacity}}
+                               "main_jack_capacity_N": p.machine.main_jack_capacity},
+                    "project_sections": {k: getattr(p, k, None) for k in registry.project_sections}}
     checks = []
     for cid, model in sorted(registry.models["check"].items()):
         if cid in p.models.disabled_checks:
@@ -186,6 +229,7 @@ def run(loaded, registry, ctx: RunContext) -> Outcome:
         checks.extend(model.check(results_view, sections, model.Options()))
 
     comparators = {}
+    ctx.face_force_N = face_force
     for ref in p.models.comparators:
         model, _ = use("comparator", ref)
         ctx.progress(f"comparator: {ref.id}", 0.9)

@@ -106,6 +106,13 @@ class Curve(BaseModel):
     plane: Literal["horizontal", "vertical"] = "horizontal"
 
 
+class SurveyPoint(BaseModel):
+    model_config = STRICT
+    chainage: Length
+    horizontal: Length = Field(0.0, description="surveyed horizontal offset from the design line [m]")
+    vertical: Length = Field(0.0, description="surveyed vertical offset from the design line [m]")
+
+
 class Alignment(BaseModel):
     model_config = STRICT
     drive_length: Length
@@ -114,6 +121,7 @@ class Alignment(BaseModel):
     curves: list[Curve] = Field(default_factory=list)
     joint_angle: Angle = Field(0.0, description="design angular deviation between segments on straights [deg]")
     station_spacing: Length | None = Field(None, description="spacing of calculation stations (default: segment length)")
+    survey: list[SurveyPoint] = Field(default_factory=list, description="surveyed offsets from the design line; joint angles follow from them")
 
     @model_validator(mode="after")
     def _check(self):
@@ -125,6 +133,9 @@ class Alignment(BaseModel):
         for i, s in enumerate(self.stations):
             if s.cover <= 0:
                 raise ValueError(f"stations[{i}].cover must be > 0")
+        sc = [p.chainage for p in self.survey]
+        if self.survey and (len(sc) < 3 or any(b <= a for a, b in zip(sc, sc[1:]))):
+            raise ValueError("survey needs at least 3 points with strictly increasing chainage")
         for kind, items in (("gradients", self.gradients), ("curves", self.curves)):
             for i, g in enumerate(items):
                 if not g.end > g.start:

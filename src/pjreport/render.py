@@ -13,6 +13,8 @@ import io
 import math
 import os
 import re
+
+import numpy as np
 from pathlib import Path
 from typing import Any
 
@@ -118,14 +120,27 @@ def envelope_figure(results: dict) -> Markup:
     for cid, comp in results.get("comparators", {}).items():
         for band, vals in comp["force_kN"].items():
             ax.plot(x, vals, lw=0.9, ls="--", label=f"comparison: {cid} ({band})")
+    for name, ijs in results.get("ijs", {}).items():
+        pos = ijs.get("positions_m") or []
+        if pos:  # jacked length at which each intermediate station must be in the string
+            y = np.interp(pos, x, results["envelopes"][name]["force_kN"])
+            ax.plot(pos, y, ls="none", marker="v", ms=6, color=COLORS.get(name, "k"), label=f"IJS needed ({name})")
     allow = results["_allowable_kN"]
     ax.axhline(allow, color="k", lw=0.8, ls=":", label="allowable pipe force")
+    top = 1.5 * max(allow, max(max(v for v in env["force_kN"] if v is not None) for env in results["envelopes"].values()))
+    if ax.get_ylim()[1] > top:  # a comparison far above the envelopes would flatten them
+        ax.set_ylim(top=top)
+        ax.text(0.99, 0.98, "comparisons clipped: see the comparator table", transform=ax.transAxes,
+                ha="right", va="top", fontsize=7, color="#555")
     ax.set_ylabel("Jacking force [kN]")
     ax.legend(fontsize=7, loc="upper left", frameon=False)
     ax.set_title("Jacking force envelopes", fontsize=10)
     ax2.plot(x, results["face"]["force_kN"], color="#555", lw=1.4, label=f"face ({results['face']['model']})")
     for name, env in results["envelopes"].items():
         ax2.plot(x, env["friction_kN"], color=COLORS[name], lw=1.0, ls="-.", label=f"friction, {name}")
+    grad = results["envelopes"].get("best", {}).get("gradient_kN")
+    if grad is not None and any(g for g in grad):
+        ax2.plot(x, grad, color="#8e44ad", lw=1.0, ls=":", label="pipe weight along gradient")
     ax2.set_xlabel("Drive length [m]")
     ax2.set_ylabel("Component [kN]")
     ax2.legend(fontsize=7, loc="upper left", frameon=False)

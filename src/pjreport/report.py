@@ -35,6 +35,9 @@ def context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
             traces.append(t)
     if outcome.deviation.trace is not None:
         traces.append(outcome.deviation.trace)
+    for res in outcome.comparators.values():
+        if res.trace is not None:
+            traces.append(res.trace)
     envelope_rows = []
     for name, env in outcome.envelopes.items():
         j = int(np.argmax(env["force_N"]))
@@ -55,6 +58,11 @@ def context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
                   "blowout_kPa": results["face"]["models"][mid]["blowout_kPa"][i],
                   "governs": mid == outcome.face_primary}
                  for mid in outcome.faces]
+    best_max = results["envelopes"]["best"]["max_force_kN"]
+    comparator_rows = [{"id": cid, "title": registry.models["comparator"][cid].title, "provisional": comp["provisional"],
+                        "band": band, "max_kN": mx, "ratio": (mx / best_max) if (mx is not None and best_max) else None,
+                        "notes": comp["notes"]}
+                       for cid, comp in results["comparators"].items() for band, mx in comp["max_force_kN"].items()]
     step = max(1, len(outcome.stations_m) // 40)
     table_idx = sorted(set(range(0, len(outcome.stations_m), step)) | {len(outcome.stations_m) - 1})
     station_rows = [{
@@ -69,7 +77,7 @@ def context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
             sections_html.append({"id": sid, "title": section.title, "html": fragment})
     return {
         "p": p, "title": p.report.title, "version": __version__, "date": build_date(p),
-        "results": results, "envelope_rows": envelope_rows, "face_rows": face_rows,
+        "results": results, "envelope_rows": envelope_rows, "face_rows": face_rows, "comparator_rows": comparator_rows,
         "checks": results["checks"], "warnings": results["warnings"],
         "models_used": outcome.models_used, "inputs": input_rows(p, loaded.data), "traces": traces,
         "station_rows": station_rows, "rep_station": float(outcome.stations_m[i]),

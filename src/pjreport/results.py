@@ -92,14 +92,19 @@ def build_results(loaded, registry, outcome, diagnosis: dict | None = None) -> d
             "force_kN": arr(env["force_N"], 1e-3),
             "friction_kN": arr(env["friction_N"], 1e-3),
             "friction_kN_per_m": arr(env["friction_N_per_m"], 1e-3),
+            "gradient_kN": arr(env["gradient_N"], 1e-3),
             "max_force_kN": sig(float(np.max(env["force_N"])) * 1e-3),
             "max_at_m": sig(float(outcome.stations_m[int(np.argmax(env["force_N"]))])),
         }
     comparators = {
         cid: {"label": "comparison", "force_kN": {band: arr(v, 1e-3) for band, v in res.force_N.items()},
+              "max_force_kN": {band: sig(float(np.nanmax(v)) * 1e-3) if np.isfinite(v).any() else None
+                               for band, v in res.force_N.items()},
+              "provisional": bool(registry.models["comparator"][cid].provisional),
               "notes": list(res.notes)}
         for cid, res in outcome.comparators.items()
     }
+    ijs = {c.envelope: c.data["ijs"] for c in outcome.checks if "ijs" in c.data}
     return {
         "schema": SCHEMA,
         "project": {
@@ -124,6 +129,7 @@ def build_results(loaded, registry, outcome, diagnosis: dict | None = None) -> d
         "deviation_factor": arr(outcome.deviation.factor),
         "comparators": comparators,
         "checks": [check_dict(c) for c in outcome.checks],
+        "ijs": ijs,
         "warnings": list(outcome.warnings),
         "diagnosis": diagnosis,
     }

@@ -1,0 +1,54 @@
+"""Main jack capacity: utilisation of the main jacking station by the maximum jacking force.
+
+    eta = max_x F_env(x) / C_main      for the upper and best envelopes, without intermediate stations
+
+Status as the pipe check: OK (< 0.85), ELEVATED (0.85-1.00), EXCEEDS (> 1.00); INPUT REQUIRED
+when ``machine.main_jack_capacity`` is not given. With intermediate jacking stations the
+main jacks push only the rear section (see the ``ijs`` check). [reconstruction of a
+routine check; threshold: pjreport's reporting convention]
+"""
+from __future__ import annotations
+
+from pydantic import BaseModel, ConfigDict
+
+from pjreport import hookimpl
+from pjreport.contracts import CheckResult
+from pjreport_checks.pipe_capacity import status_of
+
+
+class Options(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class MainJackCapacity:
+    id = "main_jack_capacity"
+    version = "1.0.0"
+    title = "Main jack capacity"
+    provenance = "utilisation of the main jacking station [reconstruction]; thresholds as the pipe check"
+    provisional = False
+    Options = Options
+
+    def check(self, results, sections, options):
+        cap = results["inputs"].get("main_jack_capacity_N")
+        if cap is None:
+            return [CheckResult(id="main_jack_capacity", title="Main jack capacity", demand=float("nan"), capacity=float("nan"),
+                                unit="N", utilisation=None, status="INPUT REQUIRED",
+                                note="give machine.main_jack_capacity")]
+        out = []
+        for env in ("upper", "best"):
+            force = results["envelopes"][env]["force_N"]
+            i = int(force.argmax())
+            eta = float(force[i]) / cap
+            out.append(CheckResult(id=f"main_jack_capacity_{env}", title=f"Main jack capacity ({env} envelope)",
+                                   demand=float(force[i]), capacity=float(cap), unit="N", utilisation=eta,
+                                   status=status_of(eta), envelope=env, location_m=float(results["stations_m"][i]),
+                                   note="without intermediate jacking stations"))
+        return out
+
+
+MODEL = MainJackCapacity()
+
+
+@hookimpl
+def pjreport_check_models():
+    return [MODEL]

@@ -1,0 +1,47 @@
+"""Shared pieces of the built-in comparators (not a plugin: no entry point)."""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+
+from pjreport.contracts import RunContext, Section
+from pjreport.pipeline import cumulative_trapezoid
+from pjreport_face._common import silo_vertical_stress
+
+T_PER_M2 = 9.80665e3  # 1 t/m^2 in Pa
+
+
+def stations(sections: Sequence[Section]) -> np.ndarray:
+    return np.array([s.chainage_m for s in sections])
+
+
+def integrate(rate_N_per_m: np.ndarray, sections: Sequence[Section]) -> np.ndarray:
+    """Friction force for every advance: trapezoidal integral of the rate along the drive."""
+    return cumulative_trapezoid(np.asarray(rate_N_per_m, float), stations(sections))
+
+
+def project_face(ctx: RunContext, n: int, use: str, notes: list[str]) -> np.ndarray:
+    """The governing face force of the project (or zeros) for methods without a face term of their own."""
+    if use == "project" and ctx.face_force_N is not None:
+        notes.append("face term: the project's governing face model (the method gives friction only)")
+        return np.asarray(ctx.face_force_N, float)
+    notes.append("friction only: no face term")
+    return np.zeros(n)
+
+
+def arching_stress(s: Section, K: float = 1.0) -> float:
+    """Terzaghi arching sigma'_v at the crown over the bore width B (domain 2.2, layered):
+    sigma'_v = B (gamma' - 2c/B) / (2 K tan(phi')) (1 - exp(-2 K tan(phi') H / B))."""
+    B = s.pipe_outer_diameter_m + 2 * s.overcut_m
+    return silo_vertical_stress(s, B / 2, K)
+
+
+def buoyant_weight(s: Section) -> float:
+    """|W - gamma_s pi D^2 / 4|: net pipe weight in the slurry-filled annulus, N/m."""
+    return abs(s.pipe_weight_N_per_m - s.lubricant_unit_weight * math.pi / 4 * s.pipe_outer_diameter_m**2)
+
+
+def on_curve(s: Section) -> bool:
+    return math.isfinite(s.curve_radius_m)
