@@ -138,9 +138,13 @@ def gradient_component(sections: list[Section], x: np.ndarray) -> np.ndarray:
     w_g = W sin(atan(slope)): upslope (slope > 0) adds to the jacking force, downslope
     reduces it. The full wall weight W is used: fluid pressure on the barrel acts normal
     to the axis, so buoyancy has no axial component along the string [reconstruction].
+    Gradient breaks are stations and a station carries the slope of the interval after it,
+    so the left-point sum is exact for the piecewise-constant slopes of the project file.
     """
     w = np.array([s.pipe_weight_N_per_m * math.sin(math.atan(s.slope)) for s in sections])
-    return cumulative_trapezoid(w, x)
+    out = np.zeros_like(w)
+    out[1:] = np.cumsum(w[:-1] * np.diff(x))
+    return out
 
 
 def cumulative_trapezoid(y: np.ndarray, x: np.ndarray) -> np.ndarray:
