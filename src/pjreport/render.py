@@ -117,9 +117,11 @@ def envelope_figure(results: dict) -> Markup:
     for name, env in results["envelopes"].items():
         ax.plot(x, env["force_kN"], color=COLORS[name], lw=1.8,
                 label=f"{name} ({env['interface']})")
-    for cid, comp in results.get("comparators", {}).items():
+    band_style = {"low": (0, (1, 2)), "base": "--", "high": "-.", "lubricated": (0, (1, 4)), "restart": (0, (5, 1, 1, 1))}
+    for k, (cid, comp) in enumerate(results.get("comparators", {}).items()):
+        color = plt.get_cmap("tab10")((k + 3) % 10)  # one colour per comparator, one dash per band
         for band, vals in comp["force_kN"].items():
-            ax.plot(x, vals, lw=0.9, ls="--", label=f"comparison: {cid} ({band})")
+            ax.plot(x, vals, lw=0.9, ls=band_style.get(band, "--"), color=color, label=f"comparison: {cid} ({band})")
     for name, ijs in results.get("ijs", {}).items():
         pos = ijs.get("positions_m") or []
         if pos:  # jacked length at which each intermediate station must be in the string
@@ -133,7 +135,10 @@ def envelope_figure(results: dict) -> Markup:
         ax.text(0.99, 0.98, "comparisons clipped: see the comparator table", transform=ax.transAxes,
                 ha="right", va="top", fontsize=7, color="#555")
     ax.set_ylabel("Jacking force [kN]")
-    ax.legend(fontsize=7, loc="upper left", frameon=False)
+    if len(ax.get_legend_handles_labels()[1]) > 8:  # many comparisons: legend beside the axes
+        ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    else:
+        ax.legend(fontsize=7, loc="upper left", frameon=False)
     ax.set_title("Jacking force envelopes", fontsize=10)
     ax2.plot(x, results["face"]["force_kN"], color="#555", lw=1.4, label=f"face ({results['face']['model']})")
     for name, env in results["envelopes"].items():
