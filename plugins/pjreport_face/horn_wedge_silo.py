@@ -108,6 +108,17 @@ class HornWedgeSilo:
     provisional = True
     Options = Options
 
+    def __init__(self):
+        self._memo: dict = {}  # stations with the same geometry and ground share the maximisation
+
+    def _critical(self, s: Section, o: Options, wedge: Wedge) -> tuple[float, float]:
+        key = (s.cover_m, s.axis_depth_m, s.shield_diameter_m, s.ground, o.parameters)
+        if key not in self._memo:
+            if len(self._memo) > 4096:
+                self._memo.clear()
+            self._memo[key] = wedge.maximise()
+        return self._memo[key]
+
     def face_pressure(self, s: Section, o: Options, ctx: RunContext) -> FaceResult:
         t = Trace(f"Face pressure: Horn wedge-silo ({o.parameters})", s.chainage_m,
                   references=["Horn (1961)", "Anagnostou & Kovari (1994)", "github.com/kenneth-yap/TBM_face_pressure"])
@@ -115,7 +126,7 @@ class HornWedgeSilo:
         D, deg = wedge.D, math.degrees(wedge.phi)
         t.add("Silo coefficient", "K_1", "K_a" if o.parameters == "notebook" else "0.8", f"phi = {deg:.1f} deg", K1, "-")
         t.add("Wedge side coefficient", "K_2", "(K_a + K_0)/2" if o.parameters == "notebook" else "0.4", f"phi = {deg:.1f} deg", wedge.K2, "-")
-        omega, E = wedge.maximise()
+        omega, E = self._critical(s, o, wedge)
         w = math.degrees(omega)
         parts = wedge.parts(omega)
         t.add("Critical wedge angle", "omega", "argmax E(omega)", "grid 0.5 deg + bounded search", w, "deg")
