@@ -50,6 +50,12 @@ def normal_force_arching_kN_per_m():
     return math.pi * D * (sv + sh) / 2 + abs(W - U)
 
 
+def gradient_kN():
+    """Axial component of the pipe weight, -1.42 % over 277 m then -0.3 % (downslope reduces)."""
+    W = gamma_pipe * math.pi / 4 * (D**2 - Di**2)
+    return W * (math.sin(math.atan(-0.0142)) * 277 + math.sin(math.atan(-0.003)) * (L - 277))
+
+
 def normal_force_buoyant_kN_per_m():
     W = gamma_pipe * math.pi / 4 * (D**2 - Di**2)
     return abs(W - gamma_slurry * math.pi / 4 * D**2)
@@ -80,7 +86,8 @@ def test_friction_rate_and_total_force(results, env, mu, normal):
     f = mu * normal()                               # k_alpha = 1 on a straight, constant ground
     e = results["envelopes"][env]
     assert e["friction_kN_per_m"][-1] == pytest.approx(f, rel=1e-3)
-    assert e["force_kN"][-1] == pytest.approx(face_force_kN() + f * L, rel=1e-3)
+    assert e["gradient_kN"][-1] == pytest.approx(gradient_kN(), rel=1e-3)
+    assert e["force_kN"][-1] == pytest.approx(face_force_kN() + f * L + gradient_kN(), rel=1e-3)
     assert results["stations_m"][-1] == L
 
 
