@@ -296,12 +296,67 @@ class ComparatorResult:
 
 @dataclass(frozen=True)
 class EffectParameter:
+    """A fitted parameter of a measured-data effect (SI inside; ``key`` names it in results.json).
+
+    ``lower``/``upper`` bound the fit; ``plausible`` is the narrower physical range an accepted
+    effect must fall in (a fit outside it is rejected as implausible). ``null`` is the value at
+    which the effect vanishes (set on the one amplitude parameter; used to screen start points).
+    """
+
     name: str
     lower: float
     upper: float
     initial: float
-    unit: str
+    unit: str  # SI unit: "m", "N", "s", "" ...
     description: str = ""
+    plausible: tuple[float, float] | None = None
+    null: float | None = None
+    report_unit: str | None = None  # unit of the results.json value (default: ``unit``)
+    report_scale: float = 1.0  # SI value x report_scale = reported value
+
+    @property
+    def key(self) -> str:
+        unit = self.unit if self.report_unit is None else self.report_unit
+        return f"{self.name}_{unit}" if unit else self.name
+
+    @property
+    def plausible_range(self) -> tuple[float, float]:
+        return self.plausible if self.plausible is not None else (self.lower, self.upper)
+
+
+class EffectNotApplicable(Exception):
+    """Raised by ``MeasuredEffect.prepare`` when the log lacks what the effect needs."""
+
+
+@dataclass(frozen=True)
+class EffectData:
+    """A measured log and the geometry an effect may use (SI floats, sorted by distance).
+
+    ``columns`` holds the optional log columns under SI names: ``time_s`` (seconds since the
+    first reading), ``deviation_h_m``, ``deviation_v_m``, ``lubricant_m3``, ``face_pressure_Pa``
+    (NaN where a cell was empty).
+    """
+
+    distance_m: np.ndarray
+    columns: Mapping[str, np.ndarray]
+    face_N: np.ndarray  # the model's face force at the measured distances (bounds of face effects)
+    drive_length_m: float
+    pipe_outer_diameter_m: float
+    segment_length_m: float
+    pipe_net_weight_N_per_m: float  # pipe weight minus buoyancy below the water table (signed)
+
+
+@dataclass(frozen=True)
+class ForceProfile:
+    """The current model at the measured distances: face force, friction per metre, cumulative friction."""
+
+    face_N: np.ndarray
+    friction_N_per_m: np.ndarray
+    friction_N: np.ndarray
+
+    @property
+    def total_N(self) -> np.ndarray:
+        return self.face_N + self.friction_N
 
 
 # --------------------------------------------------------------------------- protocols
@@ -353,23 +408,32 @@ class Comparator(Model, Protocol):
 
 @runtime_checkable
 class MeasuredEffect(Model, Protocol):
-    """An effect the prediction may lack, fitted to a measured jacking log.
+    """An effect the prediction may lack, fitted to a measured jacking log (``pjreport diagnose``).
 
-    ``apply`` returns the predicted force (N) at the measured distances with the effect
-    added to ``base_force_N``; ``data`` maps column names to arrays (SI).
+    The loop calls ``prepare`` once per log (precompute; raise :class:`EffectNotApplicable`
+    when the data are missing), then ``delta`` many times: the extra force (N) at every
+    measured distance on top of ``profile`` (the current model). ``starts`` gives starting
+    points for the non-linear parameters; ``key_parameter`` names the parameter that locates
+    or sizes the effect. ``required_columns`` lists CSV column names ("a|b": either).
     """
 
     mechanism: str
-    parameters: Sequence[EffectParameter]
     required_columns: Sequence[str]
+    key_parameter: str
 
-    def apply(self, base_force_N: np.ndarray, data: Mapping[str, np.ndarray], params: Mapping[str, float],
-              context: Mapping[str, Any]) -> np.ndarray: ...
+    def prepare(self, data: EffectData, options: BaseModel) -> Any: ...
+
+    def parameters(self, prepared: Any) -> Sequence[EffectParameter]: ...
+
+    def starts(self, prepared: Any) -> list[dict[str, float]]: ...
+
+    def delta(self, prepared: Any, profile: ForceProfile, params: Mapping[str, float]) -> np.ndarray: ...
 
 
 @runtime_checkable
 class ReportSection(Model, Protocol):
-    """A section of the report. ``render`` returns an HTML fragment (already escaped) or None."""
+    """A section of the report. ``render(ctx)`` gets ``{"loaded", "outcome", "results", "registry"}``
+    and returns an HTML fragment (user data escaped) or None to leave the section out."""
 
     order: int
 

@@ -50,6 +50,7 @@ class Outcome:
     representative_index: int
     inputs: dict[str, float]
     cache_hits: list[str] = field(default_factory=list)
+    diagnosis: Any = None  # pjreport.loop.Diagnosis when measured data were given
 
 
 def ground_of(p) -> Ground:

@@ -258,6 +258,9 @@ def build_project_model(registry) -> type[BaseModel]:
         disabled_checks=(list[str], Field(default_factory=list)),
     )
     extra_sections = {k: (m | None, None) for k, m in registry.project_sections.items()}
+    from pjreport.measured import section_model
+
+    extra_sections.setdefault("measured", (section_model(registry, _union) | None, None))
     return create_model(
         "Project",
         __config__=STRICT,

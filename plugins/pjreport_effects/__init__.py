@@ -1,0 +1,1 @@
+"""Built-in candidate effects of the measured-data loop (``pjreport diagnose``), one per module."""

@@ -1,0 +1,618 @@
+"""The measured-data loop: residual -> the effect the model lacks -> refit -> error before and after.
+
+1. Baseline: the best-estimate envelope at the measured distances (error statistics).
+2. Declared refit: the interface sand mass fraction w is refitted between the bounds. The
+   friction per metre is interpolated piecewise linearly in w between the three computed
+   envelopes: lower (w = 0, slurry alone), best (w = declared), upper (w = 1, sand alone)
+   [reconstruction]. w stays free in every later fit, so a change of friction level is
+   reported as a parameter change, never as a new effect.
+3. Candidate effects (plugins of the ``pjreport_effect_models`` hook) are fitted jointly
+   with w and the effects already accepted (scipy ``least_squares`` with bounds, from start
+   points screened by a linear fit of the effect's amplitude), then scored out of sample by
+   blocked cross-validation (contiguous blocks along the drive, every fit repeated on the
+   training blocks) and by BIC of the AR(1)-whitened residuals. The best candidate is
+   accepted only if it cuts the CV RMSE by ``min_cv_gain``, lowers the BIC by at least
+   ``-max_delta_ic`` and its parameters are physically plausible; the search is repeated
+   from the improved model (so two effects present together are both found).
+4. Uncertainty: circular block bootstrap of the final model's residuals (block length from
+   the residual autocorrelation), every sample refitted; percentile intervals.
+
+The core knows effects only through the :class:`~pjreport.contracts.MeasuredEffect` protocol.
+"""
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import math
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from pjreport.contracts import EffectData, EffectNotApplicable, EffectParameter, ForceProfile, RunContext
+from pjreport.errors import InputError
+
+SCALE_N = 1e6  # residuals in MN inside the optimiser: well-conditioned sums of squares
+AT_BOUND = 1e-4  # a unit-box coordinate this close to 0 or 1 is "on the fit bound"
+
+
+# ------------------------------------------------------------------------ settings
+@dataclass
+class Settings:
+    cv_folds: int = 5
+    bootstrap: int = 200
+    ci_level: float = 0.95
+    min_cv_gain: float = 0.05
+    max_delta_ic: float = -10.0
+    max_effects: int = 3
+    refit_declared: bool = True
+    starts_kept: int = 3
+    max_nfev: int = 200
+    effects: list | None = None  # [(id, options)] or None for all installed
+    label: str = ""
+
+    @classmethod
+    def from_section(cls, section, **overrides) -> "Settings":
+        if section is None:
+            return cls(**overrides)
+        effects = None
+        if section.effects is not None:
+            effects = [(ref.id, ref) for ref in section.effects]
+        base = dict(cv_folds=section.cv_folds, bootstrap=section.bootstrap, ci_level=section.ci_level,
+                    min_cv_gain=section.min_cv_gain, max_delta_ic=section.max_delta_ic,
+                    max_effects=section.max_effects, refit_declared=section.refit_declared,
+                    effects=effects, label=section.label)
+        base.update(overrides)
+        return cls(**base)
+
+    def as_json(self) -> dict[str, Any]:
+        return {"cv_folds": self.cv_folds, "bootstrap": self.bootstrap, "ci_level": self.ci_level,
+                "min_cv_gain": self.min_cv_gain, "max_delta_ic": self.max_delta_ic,
+                "max_effects": self.max_effects, "refit_declared": self.refit_declared,
+                "information_criterion": "BIC of AR(1)-whitened residuals"}
+
+
+# ------------------------------------------------------------------------ error statistics
+def error_stats(predicted_N: np.ndarray, measured_N: np.ndarray) -> dict[str, float]:
+    """RMSE, MAE, bias (predicted - measured), MAPE (rows with measured > 0), max |error|; kN and %."""
+    e = (predicted_N - measured_N) / 1e3
+    pos = measured_N > 0
+    mape = float(np.mean(np.abs(e[pos]) / (measured_N[pos] / 1e3)) * 100) if pos.any() else math.nan
+    return {"rmse_kN": float(np.sqrt(np.mean(e**2))), "mae_kN": float(np.mean(np.abs(e))),
+            "bias_kN": float(np.mean(e)), "mape_pct": mape, "max_abs_kN": float(np.max(np.abs(e)))}
+
+
+def ar1_coefficient(e: np.ndarray) -> float:
+    denom = float(np.dot(e[:-1], e[:-1]))
+    return float(np.clip(np.dot(e[1:], e[:-1]) / denom, 0.0, 0.999)) if denom > 0 else 0.0
+
+
+def bic_ar1(residual: np.ndarray, n_params: int, rho: float) -> float:
+    """BIC of a Gaussian AR(1) error model with coefficient ``rho``: the readings are
+    autocorrelated, so the plain BIC would count every reading as independent evidence."""
+    e = np.asarray(residual, dtype=float)
+    n = e.size
+    innov = e[1:] - rho * e[:-1]
+    s2 = max((float(np.dot(innov, innov)) + (1 - rho**2) * e[0] ** 2) / n, 1e-300)
+    loglik = -0.5 * n * (math.log(2 * math.pi * s2) + 1) + 0.5 * math.log(1 - rho**2)
+    return -2 * loglik + (n_params + 2) * math.log(n)
+
+
+def delta_bic(reference_residual: np.ndarray, candidate_residual: np.ndarray, extra_params: int) -> float:
+    """BIC(candidate) - BIC(reference), both whitened with the candidate's AR(1) coefficient:
+    a smooth misfit of the reference would otherwise pass as 'autocorrelated noise'."""
+    rho = ar1_coefficient(candidate_residual)
+    return bic_ar1(candidate_residual, extra_params, rho) - bic_ar1(reference_residual, 0, rho)
+
+
+def lag1_autocorrelation(e: np.ndarray) -> float:
+    e = e - e.mean()
+    denom = float(np.dot(e, e))
+    return float(np.dot(e[1:], e[:-1]) / denom) if denom > 0 else 0.0
+
+
+# ------------------------------------------------------------------------ the declared model
+@dataclass
+class DeclaredModel:
+    """Face force and friction of the three envelopes at the measured distances."""
+
+    face_N: np.ndarray
+    per_metre: dict[str, np.ndarray]  # lower / best / upper, N/m
+    cumulative: dict[str, np.ndarray]  # N
+    w_declared: float
+
+    def _weights(self, w: float) -> tuple[str, str, float]:
+        wd = self.w_declared
+        if w <= wd and wd > 0:
+            return "lower", "best", w / wd
+        if wd >= 1:
+            return "lower", "best", w
+        return "best", "upper", (w - wd) / (1 - wd)
+
+    def profile(self, w: float) -> ForceProfile:
+        a, b, t = self._weights(w)
+        f = self.per_metre[a] + (self.per_metre[b] - self.per_metre[a]) * t
+        F = self.cumulative[a] + (self.cumulative[b] - self.cumulative[a]) * t
+        return ForceProfile(self.face_N, f, F)
+
+    def envelope(self, name: str) -> np.ndarray:
+        return self.face_N + self.cumulative[name]
+
+
+def declared_model(outcome, distance_m: np.ndarray, w_declared: float) -> DeclaredModel:
+    x = outcome.stations_m
+    face = np.array([f.force_N for f in outcome.faces[outcome.face_primary]])
+    per_metre = {k: np.interp(distance_m, x, env["friction_N_per_m"]) for k, env in outcome.envelopes.items()}
+    cumulative = {k: np.interp(distance_m, x, env["friction_N"]) for k, env in outcome.envelopes.items()}
+    return DeclaredModel(np.interp(distance_m, x, face), per_metre, cumulative, float(w_declared))
+
+
+def effect_data(loaded, outcome, log, declared: DeclaredModel) -> EffectData:
+    s0 = outcome.sections[0]
+    D = s0.pipe_outer_diameter_m
+    below = s0.axis_depth_m > s0.ground.groundwater_depth_m
+    buoyancy = s0.ground.gamma_w * math.pi * D**2 / 4 if below else 0.0
+    return EffectData(distance_m=log.distance_m, columns=dict(log.columns), face_N=declared.face_N,
+                      drive_length_m=float(loaded.model.alignment.drive_length), pipe_outer_diameter_m=D,
+                      segment_length_m=s0.segment_length_m, pipe_net_weight_N_per_m=s0.pipe_weight_N_per_m - buoyancy)
+
+
+# ------------------------------------------------------------------------ model specification
+@dataclass
+class Term:
+    """One effect in a model: the plugin, its options, its prepared data and parameters."""
+
+    effect: Any
+    options: Any
+    prepared: Any
+    params: list[EffectParameter]
+
+    @property
+    def id(self) -> str:
+        return self.effect.id
+
+    @property
+    def amplitude(self) -> EffectParameter | None:
+        return next((p for p in self.params if p.null is not None), None)
+
+
+W_PARAM = EffectParameter("sand_mass_fraction", 0.0, 1.0, 0.5, "", "interface sand mass fraction (declared, refitted)")
+
+
+class Spec:
+    """Declared model (w free or fixed) plus effect terms; parameters live in a unit box."""
+
+    def __init__(self, declared: DeclaredModel, terms: Sequence[Term], refit_w: bool):
+        self.declared = declared
+        self.terms = list(terms)
+        self.refit_w = refit_w
+        self.slots: list[EffectParameter] = ([W_PARAM] if refit_w else []) + [p for t in self.terms for p in t.params]
+
+    @property
+    def n(self) -> int:
+        return len(self.slots)
+
+    def values(self, u: np.ndarray) -> tuple[float, list[dict[str, float]]]:
+        vals = [p.lower + float(ui) * (p.upper - p.lower) for p, ui in zip(self.slots, u)]
+        k = 0
+        w = self.declared.w_declared
+        if self.refit_w:
+            w, k = vals[0], 1
+        out = []
+        for t in self.terms:
+            out.append({p.name: vals[k + i] for i, p in enumerate(t.params)})
+            k += len(t.params)
+        return w, out
+
+    def to_unit(self, w: float, term_values: Sequence[dict[str, float]]) -> np.ndarray:
+        vals = ([w] if self.refit_w else []) + [tv[p.name] for t, tv in zip(self.terms, term_values) for p in t.params]
+        u = [(v - p.lower) / (p.upper - p.lower) for p, v in zip(self.slots, vals)]
+        return np.clip(np.array(u, dtype=float), 0.0, 1.0)
+
+    def predict(self, u: np.ndarray) -> np.ndarray:
+        w, tvals = self.values(u)
+        prof = self.declared.profile(w)
+        F = prof.total_N.copy()
+        for t, tv in zip(self.terms, tvals):
+            F += t.effect.delta(t.prepared, prof, tv)
+        return F
+
+
+@dataclass
+class Fit:
+    u: np.ndarray
+    sse: float
+
+
+def fit(spec: Spec, y: np.ndarray, mask: np.ndarray, starts: Sequence[np.ndarray], max_nfev: int) -> Fit:
+    """Bounded least squares from each start; the best wins."""
+    best: Fit | None = None
+    if spec.n == 0:
+        r = (spec.predict(np.zeros(0)) - y)[mask]
+        return Fit(np.zeros(0), float(np.dot(r, r)))
+    for u0 in starts:
+        res = least_squares(lambda u: (spec.predict(u) - y)[mask] / SCALE_N, np.clip(u0, 0.0, 1.0), bounds=(0.0, 1.0),
+                            method="trf", max_nfev=max_nfev, x_scale=1.0)
+        sse = float(np.dot(res.fun, res.fun)) * SCALE_N**2
+        if best is None or sse < best.sse:
+            best = Fit(res.x, sse)
+    return best
+
+
+def screened_starts(spec: Spec, base_u: np.ndarray, y: np.ndarray, mask: np.ndarray, keep: int) -> list[np.ndarray]:
+    """Start points for a spec whose last term is the candidate: its ``starts()`` ranked by a
+    linear fit of the candidate's amplitude (and of the sand mass fraction, which may trade
+    off against it) to the current residual; cheap, no optimiser."""
+    cand = spec.terms[-1]
+    prev = Spec(spec.declared, spec.terms[:-1], spec.refit_w)
+    w, prev_vals = prev.values(base_u)
+    prof = spec.declared.profile(w)
+    r = (y - prev.predict(base_u))[mask]
+    h = _w_direction(spec.declared, w)[mask] if spec.refit_w else None
+    amp = cand.amplitude
+    ranked = []
+    for start in cand.effect.starts(cand.prepared):
+        g = cand.effect.delta(cand.prepared, prof, start)[mask]
+        A = np.column_stack([g] if h is None else [g, h])
+        coef, *_ = np.linalg.lstsq(A, r, rcond=None)
+        fitted = A @ coef
+        sse = float(np.dot(r - fitted, r - fitted))
+        s = dict(start)
+        if amp is not None:
+            s[amp.name] = float(np.clip(amp.null + coef[0] * (start[amp.name] - amp.null), amp.lower, amp.upper))
+        w_start = float(np.clip(w + coef[1], 0.0, 1.0)) if h is not None else w
+        ranked.append((sse, w_start, s))
+    ranked.sort(key=lambda item: item[0])
+    return [spec.to_unit(w_start, [*prev_vals, s]) for _, w_start, s in ranked[:keep]]
+
+
+def _w_direction(declared: DeclaredModel, w: float, step: float = 1e-3) -> np.ndarray:
+    """d(force)/d(sand mass fraction) at w (one-sided, towards the inside of 0..1)."""
+    step = step if w + step <= 1.0 else -step
+    return (declared.profile(w + step).total_N - declared.profile(w).total_N) / step
+
+
+def block_masks(n: int, k: int) -> list[np.ndarray]:
+    """k contiguous blocks of rows along the drive (test masks)."""
+    edges = np.linspace(0, n, k + 1).round().astype(int)
+    masks = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        m = np.zeros(n, dtype=bool)
+        m[a:b] = True
+        masks.append(m)
+    return masks
+
+
+# ------------------------------------------------------------------------ scoring one model
+@dataclass
+class Scored:
+    spec: Spec
+    u: np.ndarray
+    sse: float
+    cv_rmse_N: float
+    residual: np.ndarray
+
+    def values(self):
+        return self.spec.values(self.u)
+
+
+def score(spec: Spec, y: np.ndarray, settings: Settings, base_u: np.ndarray | None) -> Scored:
+    """Fit on all rows, then blocked CV (every fit repeated on the training blocks), and BIC."""
+    n = y.size
+    everything = np.ones(n, dtype=bool)
+    starts = _starts(spec, base_u, y, everything, settings)
+    full = fit(spec, y, everything, starts, settings.max_nfev)
+    sq = 0.0
+    for test in block_masks(n, settings.cv_folds):
+        train = ~test
+        fold = fit(spec, y, train, _starts(spec, base_u, y, train, settings), settings.max_nfev)
+        e = (spec.predict(fold.u) - y)[test]
+        sq += float(np.dot(e, e))
+    return Scored(spec, full.u, full.sse, math.sqrt(sq / n), spec.predict(full.u) - y)
+
+
+def _starts(spec: Spec, base_u: np.ndarray | None, y, mask, settings: Settings) -> list[np.ndarray]:
+    if base_u is None:  # no candidate: warm start at the previous optimum (or the declared value)
+        return [_declared_start(spec)]
+    if spec.n == base_u.size:
+        return [base_u]
+    return screened_starts(spec, base_u, y, mask, settings.starts_kept)
+
+
+def _declared_start(spec: Spec) -> np.ndarray:
+    return spec.to_unit(spec.declared.w_declared, [{p.name: p.initial for p in t.params} for t in spec.terms])
+
+
+# ------------------------------------------------------------------------ plausibility
+def implausible(term: Term, values: dict[str, float], u_slice: np.ndarray) -> str | None:
+    """Why the fitted parameters are not physically plausible (None when they are)."""
+    for p, ui in zip(term.params, u_slice):
+        v = values[p.name]
+        lo, hi = p.plausible_range
+        if not lo - 1e-12 * max(1.0, abs(lo)) <= v <= hi + 1e-12 * max(1.0, abs(hi)):
+            return f"implausible: {p.key} = {_show(p, v)} outside the plausible {_show(p, lo)} to {_show(p, hi)}"
+        on_bound = ui < AT_BOUND or ui > 1 - AT_BOUND
+        if on_bound and p.null is None and p.plausible is None:
+            return f"implausible: {p.key} = {_show(p, v)} is on its fit bound"
+    return None
+
+
+def _show(p: EffectParameter, v: float) -> str:
+    return f"{v * p.report_scale:.4g}"
+
+
+def report_params(term: Term, values: dict[str, float]) -> dict[str, float]:
+    return {p.key: float(values[p.name] * p.report_scale) for p in term.params}
+
+
+# ------------------------------------------------------------------------ bootstrap
+def block_bootstrap(scored: Scored, y: np.ndarray, B: int, rng: np.random.Generator, max_nfev: int) -> np.ndarray:
+    """Circular block bootstrap of the residuals; returns (B, n_params) parameter values (SI)."""
+    spec = scored.spec
+    pred = spec.predict(scored.u)
+    e = y - pred
+    e = e - e.mean()
+    n = e.size
+    rho = max(0.0, lag1_autocorrelation(e))
+    block = int(np.clip(round(3 * (1 + rho) / max(1 - rho, 1e-3)), 10, max(10, n // 5)))
+    everything = np.ones(n, dtype=bool)
+    out = np.empty((B, spec.n))
+    for b in range(B):
+        heads = rng.integers(0, n, size=math.ceil(n / block))
+        idx = ((heads[:, None] + np.arange(block)[None, :]) % n).ravel()[:n]
+        sample = fit(spec, pred + e[idx], everything, [scored.u], max_nfev)
+        out[b] = [p.lower + ui * (p.upper - p.lower) for p, ui in zip(spec.slots, sample.u)]
+    return out
+
+
+# ------------------------------------------------------------------------ the search
+@dataclass
+class CandidateRecord:
+    effect: str
+    title: str
+    mechanism: str
+    accepted: bool
+    round: int | None
+    params: dict[str, float]
+    cv_rmse_N: float | None
+    delta_ic: float | None
+    reason: str
+
+    def as_json(self) -> dict[str, Any]:
+        return {"effect": self.effect, "accepted": self.accepted, "params": _rounded(self.params),
+                "cv_rmse_kN": _sig(None if self.cv_rmse_N is None else self.cv_rmse_N / 1e3),
+                "delta_ic": _sig(self.delta_ic), "round": self.round, "reason": self.reason}
+
+
+@dataclass
+class Diagnosis:
+    """Everything the report needs (arrays in SI) plus the results.json block."""
+
+    log: Any
+    distance_m: np.ndarray
+    measured_N: np.ndarray
+    before_N: np.ndarray
+    declared_N: np.ndarray  # after the declared refit only
+    after_N: np.ndarray
+    envelopes_N: dict[str, np.ndarray]
+    selected_terms: list[Term]
+    block: dict[str, Any] = field(default_factory=dict)
+
+
+def candidate_terms(registry, data: EffectData, settings: Settings, present_columns: Sequence[str]):
+    """Prepared terms for the applicable candidates, and records for those that are not."""
+    chosen = settings.effects
+    if chosen is None:
+        chosen = [(eid, None) for eid in sorted(registry.models["effect"])]
+    terms, skipped = [], []
+    for eid, options in chosen:
+        effect = registry.get("effect", eid, "measured.effects")
+        opts = effect.Options() if options is None else _plain_options(effect, options)
+        missing = [req for req in effect.required_columns if not any(c in present_columns for c in req.split("|"))]
+        if missing:
+            skipped.append(_skip(effect, "needs column " + " and ".join(m.replace("|", " or ") for m in missing)))
+            continue
+        try:
+            prepared = effect.prepare(data, opts)
+        except EffectNotApplicable as exc:
+            skipped.append(_skip(effect, f"not applicable: {exc}"))
+            continue
+        terms.append(Term(effect, opts, prepared, list(effect.parameters(prepared))))
+    return terms, skipped
+
+
+def _plain_options(effect, ref):
+    data = ref.model_dump() if hasattr(ref, "model_dump") else dict(ref)
+    data.pop("id", None)
+    return effect.Options(**data)
+
+
+def _skip(effect, reason: str) -> CandidateRecord:
+    return CandidateRecord(effect.id, effect.title, effect.mechanism, False, None, {}, None, None, reason)
+
+
+def search(declared: DeclaredModel, terms: list[Term], y: np.ndarray, settings: Settings, progress=lambda *a: None):
+    """Forward selection; returns (reference-after-declared-refit, final scored model, records, rounds)."""
+    current = score(Spec(declared, [], settings.refit_declared), y, settings, None)
+    declared_fit = current
+    records: dict[str, CandidateRecord] = {}
+    rounds = []
+    remaining = list(terms)
+    for rnd in range(1, settings.max_effects + 1):
+        if not remaining:
+            break
+        progress(f"diagnose: round {rnd}", 0.1 + 0.2 * rnd)
+        evaluated = []
+        for term in remaining:
+            spec = Spec(declared, [*current.spec.terms, term], settings.refit_declared)
+            sc = score(spec, y, settings, current.u)
+            evaluated.append((term, sc, _verdict(term, sc, current, settings)))
+        for term, sc, (ok, reason) in evaluated:
+            _, vals = sc.values()
+            records[term.id] = CandidateRecord(term.id, term.effect.title, term.effect.mechanism, False, rnd,
+                                               report_params(term, vals[-1]), sc.cv_rmse_N,
+                                               delta_bic(current.residual, sc.residual, len(term.params)), reason)
+        passing = [(t, sc) for t, sc, (ok, _) in evaluated if ok]
+        rounds.append({"round": rnd, "reference_cv_rmse_kN": _sig(current.cv_rmse_N / 1e3),
+                       "accepted": None})
+        if not passing:
+            break
+        term, best = min(passing, key=lambda ts: ts[1].cv_rmse_N)
+        records[term.id].accepted = True
+        rounds[-1]["accepted"] = term.id
+        current = best
+        remaining = [t for t in remaining if t is not term]
+    return declared_fit, current, records, rounds
+
+
+def _verdict(term: Term, sc: Scored, current: Scored, settings: Settings) -> tuple[bool, str]:
+    """Accept only a clear out-of-sample gain, with plausible parameters and a lower BIC."""
+    _, vals = sc.values()
+    k = sc.spec.n - len(term.params)
+    gain = 1 - sc.cv_rmse_N / current.cv_rmse_N if current.cv_rmse_N > 0 else 0.0
+    dic = delta_bic(current.residual, sc.residual, len(term.params))
+    if gain < settings.min_cv_gain:
+        return False, f"CV RMSE gain {gain * 100:.1f} % < {settings.min_cv_gain * 100:.0f} %"
+    why = implausible(term, vals[-1], sc.u[k:])
+    if why:
+        return False, why
+    if dic > settings.max_delta_ic:
+        return False, f"delta BIC {dic:.1f} > {settings.max_delta_ic:g}"
+    return True, f"CV RMSE gain {gain * 100:.1f} %, delta BIC {dic:.1f}"
+
+
+# ------------------------------------------------------------------------ entry point
+@contextlib.contextmanager
+def single_threaded_blas():
+    """The fits are thousands of tiny tall-thin problems: OpenBLAS threads only contend for
+    the cores (measured 4x slower on 2 busy cores), so run them on one thread, then restore."""
+    restore = []
+    try:
+        with open("/proc/self/maps", encoding="utf-8") as fh:
+            paths = sorted({line.split()[-1] for line in fh if "openblas" in line.lower() and line.rstrip().endswith(".so")})
+    except OSError:  # not Linux: leave the thread count alone
+        paths = []
+    for path in paths:
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for get, put in (("openblas_get_num_threads", "openblas_set_num_threads"),
+                         ("scipy_openblas_get_num_threads", "scipy_openblas_set_num_threads"),
+                         ("scipy_openblas_get_num_threads64_", "scipy_openblas_set_num_threads64_")):
+            if hasattr(lib, get) and hasattr(lib, put):
+                restore.append((getattr(lib, put), getattr(lib, get)()))
+                getattr(lib, put)(1)
+    try:
+        yield
+    finally:
+        for put, n in restore:
+            put(n)
+
+
+def diagnose(loaded, registry, outcome, log, ctx: RunContext, settings: Settings | None = None) -> Diagnosis:
+    """Run the loop on a read :class:`~pjreport.measured.MeasuredLog`."""
+    with single_threaded_blas():
+        return _diagnose(loaded, registry, outcome, log, ctx, settings)
+
+
+def _diagnose(loaded, registry, outcome, log, ctx: RunContext, settings: Settings | None) -> Diagnosis:
+    p = loaded.model
+    if settings is None:
+        settings = Settings.from_section(getattr(p, "measured", None))
+    if log.distance_m.size < settings.cv_folds * 4:
+        raise InputError(f"{log.path.name}: {log.distance_m.size} distinct distances are too few for "
+                         f"{settings.cv_folds}-fold cross-validation")
+    declared = declared_model(outcome, log.distance_m, p.lubrication.sand_slurry_mass_ratio)
+    data = effect_data(loaded, outcome, log, declared)
+    terms, skipped = candidate_terms(registry, data, settings, log.csv_columns)
+    y = log.force_N
+    ctx.progress("diagnose: declared refit", 0.1)
+    declared_fit, final, records, rounds = search(declared, terms, y, settings, ctx.progress)
+    ctx.progress("diagnose: bootstrap", 0.9)
+    draws = (block_bootstrap(final, y, settings.bootstrap, ctx.rng("diagnose.bootstrap"), settings.max_nfev)
+             if settings.bootstrap > 0 else None)
+    before = declared.envelope("best")
+    after = final.spec.predict(final.u)
+    w_decl_fit, _ = declared_fit.values()
+    w_final, final_vals = final.values()
+    block = {
+        "baseline": "best",
+        "n_points": int(y.size),
+        "error_before": _rounded(error_stats(before, y)),
+        "error_after": _rounded(error_stats(after, y)),
+        "candidates": [r.as_json() for r in [*(records[t.id] for t in terms if t.id in records), *skipped]],
+        "selected": _selected(final, final_vals, draws, settings),
+        "declared": _declared_block(declared, declared_fit, final, w_final, draws, y, settings),
+        "rounds": rounds,
+        "log": _log_block(log, settings),
+        "settings": settings.as_json(),
+    }
+    # candidates never evaluated (remaining after the last accepted round ended the search)
+    listed = {c["effect"] for c in block["candidates"]}
+    for t in terms:
+        if t.id not in listed:
+            block["candidates"].append(CandidateRecord(t.id, t.effect.title, t.effect.mechanism, False, None, {},
+                                                       None, None, "not evaluated: maximum number of effects reached").as_json())
+    return Diagnosis(log=log, distance_m=log.distance_m, measured_N=y, before_N=before,
+                     declared_N=declared_fit.spec.predict(declared_fit.u), after_N=after,
+                     envelopes_N={k: declared.envelope(k) for k in ("upper", "best", "lower")},
+                     selected_terms=list(final.spec.terms), block=block)
+
+
+def _ci(draws: np.ndarray | None, col: int, level: float, scale: float) -> list[float] | None:
+    if draws is None:
+        return None
+    a = (1 - level) / 2
+    lo, hi = np.quantile(draws[:, col], [a, 1 - a])
+    return [_sig(lo * scale), _sig(hi * scale)]
+
+
+def _selected(final: Scored, vals, draws, settings: Settings) -> list[dict[str, Any]]:
+    out = []
+    col = 1 if final.spec.refit_w else 0
+    for term, tv in zip(final.spec.terms, vals):
+        cis = {}
+        for p in term.params:
+            cis[p.key] = _ci(draws, col, settings.ci_level, p.report_scale)
+            col += 1
+        out.append({"effect": term.id, "params": _rounded(report_params(term, tv)), "params_ci": cis,
+                    "title": term.effect.title, "mechanism": term.effect.mechanism,
+                    "key_parameter": next(p.key for p in term.params if p.name == term.effect.key_parameter)})
+    return out
+
+
+def _declared_block(declared, declared_fit: Scored, final: Scored, w_final, draws, y, settings) -> dict[str, Any]:
+    w_alone, _ = declared_fit.values()
+    return {
+        "refit": settings.refit_declared,
+        "sand_mass_fraction": {
+            "declared": _sig(declared.w_declared), "fitted_alone": _sig(w_alone), "fitted_with_effects": _sig(w_final),
+            "ci": _ci(draws, 0, settings.ci_level, 1.0) if settings.refit_declared else None,
+        },
+        "note": "interface sand mass fraction refitted between the lower (0) and upper (1) envelopes; "
+                "a parameter change, not an effect",
+        "error_after_refit": _rounded(error_stats(declared_fit.spec.predict(declared_fit.u), y)),
+        "cv_rmse_kN": _sig(declared_fit.cv_rmse_N / 1e3),
+    }
+
+
+def _log_block(log, settings: Settings) -> dict[str, Any]:
+    return {"file": log.path.name, "sha256": log.sha256, "rows_read": log.n_rows_read,
+            "distinct_distances": int(log.distance_m.size), "columns": log.csv_columns,
+            "synthetic": bool(log.synthetic or "synthetic" in settings.label.lower()), "label": settings.label,
+            "comments": list(log.comments), "notes": list(log.notes), "start_time": log.start_time}
+
+
+def _sig(x, digits: int = 6):
+    if x is None:
+        return None
+    x = float(x)
+    if not math.isfinite(x):
+        return None
+    return 0.0 if x == 0 else float(f"{x:.{digits}g}")
+
+
+def _rounded(d: dict[str, float]) -> dict[str, float | None]:
+    return {k: _sig(v) for k, v in d.items()}
