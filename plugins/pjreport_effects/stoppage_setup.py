@@ -25,7 +25,7 @@ from pjreport import hookimpl
 from pjreport.contracts import EffectNotApplicable, EffectParameter
 
 T_REF_S = 3600.0
-MAX_RECOVERY_D = 6.0  # fit bound of l_r in pipe diameters
+MAX_RECOVERY_D = 4.0  # fit bound of l_r in pipe diameters
 
 
 class Options(BaseModel):
@@ -54,11 +54,14 @@ class StoppageSetup:
         if restart.size == 0:
             raise EffectNotApplicable(f"no stoppage of at least {options.min_stop_h:g} h in the timestamps")
         x, D = data.distance_m, data.pipe_outer_diameter_m
-        reach = 12 * MAX_RECOVERY_D * D / 3  # beyond this even the slowest decay is < 1e-5
+        reach = 3.1 * MAX_RECOVERY_D * D  # beyond this even the slowest decay is < 1e-4 of the peak
         ends = np.searchsorted(x, x[restart] + reach, side="right")
-        size = np.log1p(gaps[restart - 1] / T_REF_S)
-        return {"x": x, "D": D, "restart": restart, "ends": ends, "size": size,
-                "stops_h": gaps[restart - 1] / 3600.0, "n": x.size}
+        # every (reading, stop) pair within reach, flattened once: delta() is then one exp + bincount
+        rows = np.concatenate([np.arange(j, e) for j, e in zip(restart, ends)])
+        stop = np.repeat(np.arange(restart.size), ends - restart)
+        return {"D": D, "restart": restart, "size": np.log1p(gaps[restart - 1] / T_REF_S),
+                "stops_h": gaps[restart - 1] / 3600.0, "n": x.size, "rows": rows, "stop": stop,
+                "advance": x[rows] - x[restart][stop]}
 
     def parameters(self, prep):
         D = prep["D"]
@@ -72,13 +75,9 @@ class StoppageSetup:
         return [{"setup": 0.05, "recovery_length": f * prep["D"]} for f in (0.25, 0.5, 1.0, 2.0)]
 
     def delta(self, prep, profile, params):
-        out = np.zeros(prep["n"])
-        x = prep["x"]
-        rate = 3.0 / params["recovery_length"]
-        for j, end, size in zip(prep["restart"], prep["ends"], prep["size"]):
-            peak = params["setup"] * size * profile.friction_N[j]
-            out[j:end] += peak * np.exp(-rate * (x[j:end] - x[j]))
-        return out
+        peak = params["setup"] * prep["size"] * profile.friction_N[prep["restart"]]
+        decay = np.exp(-3.0 / params["recovery_length"] * prep["advance"])
+        return np.bincount(prep["rows"], weights=peak[prep["stop"]] * decay, minlength=prep["n"])
 
 
 MODEL = StoppageSetup()

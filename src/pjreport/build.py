@@ -13,26 +13,50 @@ def default_outdir(project_path: Path) -> Path:
     return project_path.resolve().parent / "build" / project_path.stem
 
 
-def compute(project_path: Path, registry, use_cache: bool = True, progress: Callable = lambda *a: None):
-    """Load, validate and compute; returns (loaded, outcome, results dict)."""
+def measured_path(loaded, measured: Path | str | None) -> Path | None:
+    """The measured log: ``--measured`` wins, else ``[measured] file`` relative to the project file."""
+    if measured is not None:
+        return Path(measured)
+    section = getattr(loaded.model, "measured", None)
+    if section is not None and section.file:
+        return loaded.directory / section.file
+    return None
+
+
+def compute(project_path: Path, registry, use_cache: bool = True, progress: Callable = lambda *a: None,
+            measured: Path | str | None = None):
+    """Load, validate and compute (and diagnose the measured log, if any); returns (loaded, outcome, results dict)."""
     from pjreport import pipeline
     from pjreport.project import load_project
     from pjreport.results import build_results
 
     loaded = load_project(project_path, registry)
+    log_path = measured_path(loaded, measured)
+    log = None
+    if log_path is not None:  # read (and reject) the log before any computing or writing
+        from pjreport.measured import read_log
+
+        log = read_log(log_path, loaded.model.alignment.drive_length)
     cache = DiskCache(enabled=use_cache)
     ctx = RunContext(seed=loaded.model.seed, cache=cache, project_dir=str(loaded.directory), progress=progress)
     outcome = pipeline.run(loaded, registry, ctx)
     outcome.cache_hits = list(cache.hits)
-    return loaded, outcome, build_results(loaded, registry, outcome)
+    diagnosis = None
+    if log is not None:
+        from pjreport.loop import diagnose
+
+        outcome.diagnosis = diagnose(loaded, registry, outcome, log, ctx)
+        diagnosis = outcome.diagnosis.block
+    return loaded, outcome, build_results(loaded, registry, outcome, diagnosis)
 
 
-def build_project(project_path, outdir, formats: set[str], use_cache: bool, progress, registry) -> list[Path]:
+def build_project(project_path, outdir, formats: set[str], use_cache: bool, progress, registry,
+                  measured: Path | str | None = None) -> list[Path]:
     from pjreport.report import render
     from pjreport.results import dumps
 
     project_path = Path(project_path)
-    loaded, outcome, results = compute(project_path, registry, use_cache, progress)
+    loaded, outcome, results = compute(project_path, registry, use_cache, progress, measured)
     out = AtomicOutputs(Path(outdir) if outdir else default_outdir(project_path))
     try:
         if "json" in formats:

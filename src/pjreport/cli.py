@@ -147,15 +147,34 @@ def build(
     format: Annotated[str, typer.Option("--format", help="Comma list of html,pdf,json.")] = "html,pdf,json",
     no_cache: Annotated[bool, typer.Option("--no-cache", help="Recompute cached simulations.")] = False,
     quiet: Annotated[bool, typer.Option("-q", "--quiet", help="No progress output.")] = False,
+    measured: Annotated[Optional[Path], typer.Option("--measured", help="Measured jacking log (CSV): adds the diagnosis to results.json and the report.")] = None,
 ):
     """Compute the jacking-force envelopes and write report.html, report.pdf and results.json."""
     from pjreport.build import build_project
 
     fmts = _parse_formats(format)
     with Progress(quiet) as progress:
-        written = build_project(project, outdir, fmts, use_cache=not no_cache, progress=progress, registry=_registry())
+        written = build_project(project, outdir, fmts, use_cache=not no_cache, progress=progress, registry=_registry(),
+                                measured=measured)
         for path in written:
             progress.info(f"wrote {path}")
+
+
+@app.command()
+@guarded
+def diagnose(
+    project: Annotated[Path, typer.Argument(help="Project file (TOML).", show_default=False)],
+    measured: Annotated[Optional[Path], typer.Option("--measured", help="Measured jacking log (CSV); default: [measured] file of the project.")] = None,
+    json_out: Annotated[Optional[Path], typer.Option("--json", help="Write the diagnosis block (JSON) to this file ('-' for stdout).")] = None,
+    outdir: Annotated[Optional[Path], typer.Option("-o", "--outdir", help="Also write diagnosis.json, results.json and report.html here.")] = None,
+    quiet: Annotated[bool, typer.Option("-q", "--quiet", help="No progress output.")] = False,
+):
+    """Compare a measured jacking log with the prediction: residual -> missing effect -> refit -> error before/after."""
+    from pjreport.diagnose_cli import run_diagnose
+
+    with Progress(quiet) as progress:
+        for line in run_diagnose(project, measured, json_out, outdir, progress, _registry()):
+            typer.echo(line)
 
 
 @app.command()
@@ -207,7 +226,7 @@ def _register_plugin_commands():
 
 def main():
     # Plugin commands are added before typer parses argv (datasette's register_commands pattern).
-    if len(sys.argv) > 1 and sys.argv[1] not in ("--help", "--version", "build", "validate", "schema", "plugins"):
+    if len(sys.argv) > 1 and sys.argv[1] not in ("--help", "--version", "build", "diagnose", "validate", "schema", "plugins"):
         _register_plugin_commands()
     try:
         app()

@@ -48,6 +48,7 @@ class Settings:
     max_effects: int = 3
     refit_declared: bool = True
     starts_kept: int = 3
+    fold_starts_kept: int = 2
     max_nfev: int = 200
     effects: list | None = None  # [(id, options)] or None for all installed
     label: str = ""
@@ -131,10 +132,15 @@ class DeclaredModel:
         return "best", "upper", (w - wd) / (1 - wd)
 
     def profile(self, w: float) -> ForceProfile:
+        cached = self.__dict__.get("_last")
+        if cached is not None and cached[0] == w:  # finite differences vary one parameter at a time
+            return cached[1]
         a, b, t = self._weights(w)
         f = self.per_metre[a] + (self.per_metre[b] - self.per_metre[a]) * t
         F = self.cumulative[a] + (self.cumulative[b] - self.cumulative[a]) * t
-        return ForceProfile(self.face_N, f, F)
+        prof = ForceProfile(self.face_N, f, F)
+        self.__dict__["_last"] = (w, prof)
+        return prof
 
     def envelope(self, name: str) -> np.ndarray:
         return self.face_N + self.cumulative[name]
@@ -215,8 +221,20 @@ class Spec:
         prof = self.declared.profile(w)
         F = prof.total_N.copy()
         for t, tv in zip(self.terms, tvals):
-            F += t.effect.delta(t.prepared, prof, tv)
+            F += self._delta(t, w, prof, tv)
         return F
+
+    def _delta(self, term: Term, w: float, prof: ForceProfile, values: dict[str, float]) -> np.ndarray:
+        """An effect's delta, memoised: a finite-difference step of one term's parameter leaves
+        the other terms' deltas unchanged."""
+        key = (id(term), w, tuple(values.values()))
+        memo = self.__dict__.setdefault("_memo", {})
+        hit = memo.get(key)
+        if hit is None:
+            if len(memo) > 64:
+                memo.clear()
+            hit = memo[key] = term.effect.delta(term.prepared, prof, values)
+        return hit
 
 
 @dataclass
@@ -233,7 +251,8 @@ def fit(spec: Spec, y: np.ndarray, mask: np.ndarray, starts: Sequence[np.ndarray
         return Fit(np.zeros(0), float(np.dot(r, r)))
     for u0 in starts:
         res = least_squares(lambda u: (spec.predict(u) - y)[mask] / SCALE_N, np.clip(u0, 0.0, 1.0), bounds=(0.0, 1.0),
-                            method="trf", max_nfev=max_nfev, x_scale=1.0)
+                            method="trf", max_nfev=max_nfev, x_scale=1.0,
+                            ftol=1e-7, xtol=1e-7)
         sse = float(np.dot(res.fun, res.fun)) * SCALE_N**2
         if best is None or sse < best.sse:
             best = Fit(res.x, sse)
@@ -306,18 +325,18 @@ def score(spec: Spec, y: np.ndarray, settings: Settings, base_u: np.ndarray | No
     sq = 0.0
     for test in block_masks(n, settings.cv_folds):
         train = ~test
-        fold = fit(spec, y, train, _starts(spec, base_u, y, train, settings), settings.max_nfev)
+        fold = fit(spec, y, train, _starts(spec, base_u, y, train, settings, settings.fold_starts_kept), settings.max_nfev)
         e = (spec.predict(fold.u) - y)[test]
         sq += float(np.dot(e, e))
     return Scored(spec, full.u, full.sse, math.sqrt(sq / n), spec.predict(full.u) - y)
 
 
-def _starts(spec: Spec, base_u: np.ndarray | None, y, mask, settings: Settings) -> list[np.ndarray]:
+def _starts(spec: Spec, base_u: np.ndarray | None, y, mask, settings: Settings, keep: int | None = None) -> list[np.ndarray]:
     if base_u is None:  # no candidate: warm start at the previous optimum (or the declared value)
         return [_declared_start(spec)]
     if spec.n == base_u.size:
         return [base_u]
-    return screened_starts(spec, base_u, y, mask, settings.starts_kept)
+    return screened_starts(spec, base_u, y, mask, keep or settings.starts_kept)
 
 
 def _declared_start(spec: Spec) -> np.ndarray:
@@ -361,7 +380,7 @@ def block_bootstrap(scored: Scored, y: np.ndarray, B: int, rng: np.random.Genera
     for b in range(B):
         heads = rng.integers(0, n, size=math.ceil(n / block))
         idx = ((heads[:, None] + np.arange(block)[None, :]) % n).ravel()[:n]
-        sample = fit(spec, pred + e[idx], everything, [scored.u], max_nfev)
+        sample = fit(spec, pred + e[idx], everything, [scored.u], max_nfev // 2)
         out[b] = [p.lower + ui * (p.upper - p.lower) for p, ui in zip(spec.slots, sample.u)]
     return out
 
@@ -466,6 +485,30 @@ def search(declared: DeclaredModel, terms: list[Term], y: np.ndarray, settings: 
     return declared_fit, current, records, rounds
 
 
+def polish(scored: Scored, y: np.ndarray, settings: Settings) -> Scored:
+    """Re-search each accepted term with the others held as the prior model (backfitting): a
+    location fitted while another effect was still missing may sit in a local minimum."""
+    spec = scored.spec
+    if len(spec.terms) < 2:
+        return scored
+    everything = np.ones(y.size, dtype=bool)
+    w, vals = spec.values(scored.u)
+    best_sse = scored.sse
+    for i, term in enumerate(spec.terms):
+        others = [t for j, t in enumerate(spec.terms) if j != i]
+        moved = Spec(spec.declared, [*others, term], spec.refit_w)
+        prior = Spec(spec.declared, others, spec.refit_w).to_unit(w, [v for j, v in enumerate(vals) if j != i])
+        current = moved.to_unit(w, [*(v for j, v in enumerate(vals) if j != i), vals[i]])
+        starts = [current, *screened_starts(moved, prior, y, everything, settings.starts_kept)]
+        trial = fit(moved, y, everything, starts, settings.max_nfev)
+        if trial.sse < best_sse:
+            best_sse = trial.sse
+            w, moved_vals = moved.values(trial.u)
+            vals = [*moved_vals[:i], moved_vals[-1], *moved_vals[i:-1]]
+    u = spec.to_unit(w, vals)
+    return Scored(spec, u, best_sse, scored.cv_rmse_N, spec.predict(u) - y)
+
+
 def _verdict(term: Term, sc: Scored, current: Scored, settings: Settings) -> tuple[bool, str]:
     """Accept only a clear out-of-sample gain, with plausible parameters and a lower BIC."""
     _, vals = sc.values()
@@ -530,6 +573,7 @@ def _diagnose(loaded, registry, outcome, log, ctx: RunContext, settings: Setting
     y = log.force_N
     ctx.progress("diagnose: declared refit", 0.1)
     declared_fit, final, records, rounds = search(declared, terms, y, settings, ctx.progress)
+    final = polish(final, y, settings)
     ctx.progress("diagnose: bootstrap", 0.9)
     draws = (block_bootstrap(final, y, settings.bootstrap, ctx.rng("diagnose.bootstrap"), settings.max_nfev)
              if settings.bootstrap > 0 else None)

@@ -1,0 +1,68 @@
+"""``pjreport diagnose``: the measured-data loop from the command line (summary, JSON, outputs)."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from pjreport.errors import UsageError
+
+
+def run_diagnose(project: Path, measured: Path | None, json_out: Path | None, outdir: Path | None,
+                 progress, registry) -> list[str]:
+    """Compute and diagnose; write the requested files atomically; return the summary lines."""
+    from pjreport.build import compute, measured_path
+    from pjreport.outputs import AtomicOutputs
+    from pjreport.project import load_project
+
+    loaded = load_project(project, registry)
+    if measured_path(loaded, measured) is None:
+        raise UsageError("no measured data: give --measured FILE or set [measured] file in the project")
+    loaded, outcome, results = compute(Path(project), registry, progress=progress, measured=measured)
+    block = results["diagnosis"]
+    text = json.dumps(block, indent=1, ensure_ascii=False) + "\n"
+    lines = summary(block)
+    if json_out is not None and str(json_out) == "-":
+        return [text.rstrip("\n")]
+    if json_out is not None:
+        out = AtomicOutputs(json_out.resolve().parent)
+        out.write_text(json_out.name, text)
+        lines += [f"wrote {p}" for p in out.commit()]
+    if outdir is not None:
+        lines += [f"wrote {p}" for p in write_outputs(loaded, registry, outcome, results, text, Path(outdir))]
+    return lines
+
+
+def write_outputs(loaded, registry, outcome, results, text: str, outdir: Path) -> list[Path]:
+    from pjreport.outputs import AtomicOutputs
+    from pjreport.report import render
+    from pjreport.results import dumps
+
+    out = AtomicOutputs(outdir)
+    try:
+        out.write_text("diagnosis.json", text)
+        out.write_text("results.json", dumps(results))
+        html_text, _ = render(loaded, registry, outcome, results, want_pdf=False)
+        out.write_text("report.html", html_text)
+    except BaseException:
+        out.discard()
+        raise
+    return out.commit()
+
+
+def summary(block: dict) -> list[str]:
+    b, a = block["error_before"], block["error_after"]
+    log = block["log"]
+    lines = [f"measured log {log['file']}: {block['n_points']} readings" + ("  [SYNTHETIC]" if log["synthetic"] else "")]
+    lines.append(f"error before (best envelope): RMSE {b['rmse_kN']:.0f} kN, bias {b['bias_kN']:+.0f} kN, MAPE {b['mape_pct']:.1f} %")
+    w = block["declared"]["sand_mass_fraction"]
+    lines.append(f"declared refit: sand mass fraction {w['declared']:g} -> {w['fitted_with_effects']:.3f}")
+    for c in block["candidates"]:
+        mark = "ACCEPTED" if c["accepted"] else "rejected"
+        cv = "-" if c["cv_rmse_kN"] is None else f"{c['cv_rmse_kN']:.0f} kN"
+        lines.append(f"  {c['effect']:16s} {mark:9s} CV RMSE {cv:>9s}  {c['reason']}")
+    for s in block["selected"]:
+        params = ", ".join(f"{k} = {v:.4g}" for k, v in s["params"].items())
+        lines.append(f"selected {s['effect']}: {params}")
+    lines.append(f"error after: RMSE {a['rmse_kN']:.0f} kN, bias {a['bias_kN']:+.0f} kN, MAPE {a['mape_pct']:.1f} % "
+                 f"(RMSE {100 * (1 - a['rmse_kN'] / b['rmse_kN']):.0f} % lower)" if b["rmse_kN"] else "")
+    return lines
