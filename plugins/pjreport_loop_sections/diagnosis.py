@@ -1,6 +1,128 @@
+"""Report section: the measured log against the prediction, before and after the diagnosis.
+
+Shown only when the build has measured data (``--measured`` or ``[measured] file``):
+measured versus predicted with the envelope; residual versus distance before and after;
+the declared refit; the selected effects with mechanism, parameters and confidence
+intervals; all candidates with their out-of-sample score; the error table before/after.
+A synthetic log is flagged in a banner. All user text is escaped by jinja2 autoescape.
+"""
+from __future__ import annotations
+
+import numpy as np
+
 from pjreport import hookimpl
+from pjreport.contracts import NoOptions
+
+TEMPLATE = """
+{% if log.synthetic %}
+<p class="warnings" style="border-left:3pt solid #b3261e;background:#fdf0ef;padding:3pt 8pt;font-weight:bold">
+SYNTHETIC DATA: the measured log {{ log.file }} is a synthetic log made for demonstration and testing, not a field
+measurement. {{ log.label }}</p>
+{% endif %}
+<p>Measured log <b>{{ log.file }}</b>: {{ log.rows_read }} rows read, {{ n }} distinct distances
+(sha256 {{ log.sha256[:12] }}). Baseline: the <b>best</b> envelope at the measured distances. An effect is accepted
+only if it cuts the blocked cross-validation RMSE ({{ s.cv_folds }} blocks along the drive) by at least
+{{ (100 * s.min_cv_gain) | round(0) | int }} %, lowers the {{ s.information_criterion }} by at least
+{{ -s.max_delta_ic }} and has physically plausible parameters; intervals are {{ (100 * s.ci_level) | round(0) | int }} %
+block-bootstrap percentiles ({{ s.bootstrap }} samples).</p>
+{% if log.comments %}<p class="small">Log header: {% for c in log.comments %}{{ c }}{% if not loop.last %} / {% endif %}{% endfor %}</p>{% endif %}
+{% if log.notes %}<ul class="small">{% for n in log.notes %}<li>{{ n }}</li>{% endfor %}</ul>{% endif %}
+<figure>{{ fig_force }}<figcaption class="small">Measured force, the envelopes and the model after the diagnosis.</figcaption></figure>
+<figure>{{ fig_residual }}<figcaption class="small">Residual (model - measured) along the drive, before and after.</figcaption></figure>
+<h3>Error before and after</h3>
+<table class="data"><thead><tr><th></th><th>RMSE [kN]</th><th>MAE [kN]</th><th>bias [kN]</th><th>MAPE [%]</th><th>max |error| [kN]</th></tr></thead>
+<tbody>
+{% for label, e in errors %}<tr><td>{{ label }}</td><td>{{ e.rmse_kN | num }}</td><td>{{ e.mae_kN | num }}</td><td>{{ e.bias_kN | num }}</td><td>{{ e.mape_pct | num }}</td><td>{{ e.max_abs_kN | num }}</td></tr>
+{% endfor %}</tbody></table>
+<h3>Declared parameter refitted (not an effect)</h3>
+<p>Interface sand mass fraction, interpolated between the lower (0, slurry alone) and upper (1, sand alone)
+envelopes: declared {{ w.declared | num }}, refitted alone {{ w.fitted_alone | num }}, with the effects
+{{ w.fitted_with_effects | num }}{% if w.ci %} ({{ w.ci[0] | num }} to {{ w.ci[1] | num }}){% endif %}.</p>
+<h3>Selected effects</h3>
+{% if selected %}
+<table class="data"><thead><tr><th>effect</th><th>mechanism</th><th>parameter</th><th>value</th><th>interval</th></tr></thead><tbody>
+{% for e in selected %}{% for k, v in e.params.items() %}<tr>
+{% if loop.first %}<td rowspan="{{ e.params | length }}"><b>{{ e.effect }}</b><br><span class="small">{{ e.title }}</span></td>
+<td rowspan="{{ e.params | length }}" class="small">{{ e.mechanism }}</td>{% endif %}
+<td>{{ k }}{% if k == e.key_parameter %} (key){% endif %}</td><td>{{ v | num(4) }}</td>
+<td>{% if e.params_ci[k] %}{{ e.params_ci[k][0] | num(4) }} to {{ e.params_ci[k][1] | num(4) }}{% else %}–{% endif %}</td></tr>
+{% endfor %}{% endfor %}</tbody></table>
+{% else %}<p>No effect accepted: the log does not show an effect the model lacks (beyond the declared refit).</p>{% endif %}
+<h3>Candidates</h3>
+<table class="data"><thead><tr><th>effect</th><th>accepted</th><th>round</th><th>CV RMSE [kN]</th><th>Δ BIC</th><th>parameters</th><th>reason</th></tr></thead><tbody>
+{% for c in candidates %}<tr><td>{{ c.effect }}</td><td>{{ "yes" if c.accepted else "no" }}</td><td>{{ c.round if c.round is not none else "–" }}</td>
+<td>{{ c.cv_rmse_kN | num }}</td><td>{{ c.delta_ic | num }}</td>
+<td class="small">{% for k, v in c.params.items() %}{{ k }} = {{ v | num(4) }}{% if not loop.last %}, {% endif %}{% endfor %}</td>
+<td class="small">{{ c.reason }}</td></tr>
+{% endfor %}</tbody></table>
+<p class="small">CV RMSE of the reference model by round: {% for r in rounds %}round {{ r.round }}: {{ r.reference_cv_rmse_kN | num }} kN{% if r.accepted %} (accepted {{ r.accepted }}){% endif %}{% if not loop.last %}; {% endif %}{% endfor %}.</p>
+"""
+
+
+def force_figure(diag):
+    from pjreport.render import COLORS, _mpl, svg_of
+
+    plt = _mpl()
+    x = diag.distance_m
+    fig, ax = plt.subplots(figsize=(7.2, 3.6))
+    ax.fill_between(x, diag.envelopes_N["lower"] / 1e3, diag.envelopes_N["upper"] / 1e3, color="#dde6f0",
+                    label="envelope lower - upper")
+    ax.plot(x, diag.measured_N / 1e3, color="#888", lw=0.6, label="measured" + (" (SYNTHETIC)" if diag.log.synthetic else ""))
+    ax.plot(x, diag.before_N / 1e3, color=COLORS["best"], lw=1.4, label="best (before)")
+    ax.plot(x, diag.after_N / 1e3, color="#d35400", lw=1.2, ls="--", label="after diagnosis")
+    ax.set_xlabel("Drive length [m]")
+    ax.set_ylabel("Jacking force [kN]")
+    ax.legend(fontsize=7, loc="upper left", frameon=False)
+    return svg_of(fig)
+
+
+def residual_figure(diag):
+    from pjreport.render import COLORS, _mpl, svg_of
+
+    plt = _mpl()
+    x = diag.distance_m
+    fig, ax = plt.subplots(figsize=(7.2, 2.8))
+    ax.plot(x, (diag.before_N - diag.measured_N) / 1e3, color=COLORS["best"], lw=0.8, label="before (best)")
+    ax.plot(x, (diag.after_N - diag.measured_N) / 1e3, color="#d35400", lw=0.8, label="after")
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("Drive length [m]")
+    ax.set_ylabel("Residual [kN]")
+    ax.legend(fontsize=7, loc="upper left", frameon=False)
+    return svg_of(fig)
+
+
+class DiagnosisSection:
+    id = "measured_diagnosis"
+    version = "1.0.0"
+    title = "Measured data: residual, missing effects, error before and after"
+    provenance = "pjreport measured-data loop (pjreport.loop)"
+    provisional = True
+    Options = NoOptions
+    order = 90
+
+    def render(self, ctx):
+        diag = getattr(ctx["outcome"], "diagnosis", None)
+        if diag is None:
+            return None
+        from pjreport.render import jinja_env
+
+        b = diag.block
+        errors = [("before (declared best)", b["error_before"]), ("after declared refit", b["declared"]["error_after_refit"]),
+                  ("after (refit + effects)", b["error_after"])]
+        return jinja_env().from_string(TEMPLATE).render(
+            log=b["log"], n=b["n_points"], s=b["settings"], errors=errors, w=b["declared"]["sand_mass_fraction"],
+            selected=b["selected"], candidates=b["candidates"], rounds=b["rounds"],
+            fig_force=force_figure(diag), fig_residual=residual_figure(diag))
+
+
+MODEL = DiagnosisSection()
 
 
 @hookimpl
 def pjreport_report_section_models():
-    return []
+    return [MODEL]
+
+
+def measured_average_friction(diag) -> float:
+    """Slope of a straight line through the measured force (N/m): the log's average friction."""
+    return float(np.polyfit(diag.distance_m, diag.measured_N, 1)[0])
