@@ -67,3 +67,21 @@ def test_bad_data_names_line_and_column(tmp_path, text, message):
         read_log(write(tmp_path, text), drive_length_m=830)
     assert message in exc.value.message
     assert exc.value.exit_code == 3
+
+
+def test_published_band_table_and_position(tmp_path):
+    from pathlib import Path
+
+    from pjreport_loop_sections.friction_band import position, read_band
+
+    rows, comments = read_band(Path(__file__).resolve().parents[1] / "projects" / "validation" / "shenyang-friction-band.csv")
+    band = next(r for r in rows if r["kind"] == "measured")
+    assert (band["low_kN_per_m"], band["high_kN_per_m"]) == (24.6, 50.0)
+    assert any("6594306" in c for c in comments)
+    assert position(72.6, 24.6, 50.0).startswith("above (145%")
+    assert position(4.53, 24.6, 50.0).startswith("below (18%")
+    assert position(30.0, 24.6, 50.0) == "within"
+    bad = tmp_path / "band.csv"
+    bad.write_text("# note\nkind,label,low_kN_per_m,high_kN_per_m,source\nmeasured,x,abc,50,s\n")
+    with pytest.raises(InputError, match="line 3, column 'low_kN_per_m'"):
+        read_band(bad)
