@@ -6,7 +6,6 @@ is NOT declared in the project file. Noise levels are stated per case.
 """
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 import synthlog as S

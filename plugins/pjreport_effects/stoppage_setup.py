@@ -16,7 +16,6 @@ at a = 0.08 gives +32 %), l_r 0.1-3 D. Needs ``timestamp``.
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field

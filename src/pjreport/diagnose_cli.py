@@ -53,6 +53,7 @@ def summary(block: dict) -> list[str]:
     b, a = block["error_before"], block["error_after"]
     log = block["log"]
     lines = [f"measured log {log['file']}: {block['n_points']} readings" + ("  [SYNTHETIC]" if log["synthetic"] else "")]
+    lines += [f"note: {n}" for n in log["notes"]]
     lines.append(f"error before (best envelope): RMSE {b['rmse_kN']:.0f} kN, bias {b['bias_kN']:+.0f} kN, MAPE {b['mape_pct']:.1f} %")
     w = block["declared"]["sand_mass_fraction"]
     lines.append(f"declared refit: sand mass fraction {w['declared']:g} -> {w['fitted_with_effects']:.3f}")

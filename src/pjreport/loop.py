@@ -570,6 +570,8 @@ def _diagnose(loaded, registry, outcome, log, ctx: RunContext, settings: Setting
     declared = declared_model(outcome, log.distance_m, p.lubrication.sand_slurry_mass_ratio)
     data = effect_data(loaded, outcome, log, declared)
     terms, skipped = candidate_terms(registry, data, settings, log.csv_columns)
+    for note in log.notes:  # sorted / merged / gaps / ignored columns: warnings of the run
+        ctx.warn(f"measured log {log.path.name}: {note}")
     y = log.force_N
     ctx.progress("diagnose: declared refit", 0.1)
     declared_fit, final, records, rounds = search(declared, terms, y, settings, ctx.progress)

@@ -265,7 +265,6 @@ def _merge_duplicates(distance, cols, lines):
     uniq, first, counts = np.unique(distance, return_index=True, return_counts=True)
     if uniq.size == distance.size:
         return distance, cols, lines, 0
-    group = np.repeat(np.arange(uniq.size), counts)
     merged_cols = {}
     for k, v in cols.items():
         if k == "time_s":
@@ -275,7 +274,6 @@ def _merge_duplicates(distance, cols, lines):
             n = np.add.reduceat(np.isfinite(v).astype(float), first)
             with np.errstate(invalid="ignore", divide="ignore"):
                 merged_cols[k] = np.where(n > 0, sums / np.maximum(n, 1), np.nan)
-    del group
     return uniq, merged_cols, lines[first], int(distance.size - uniq.size)
 
 
