@@ -67,12 +67,22 @@ def variant(tmp_path):
             path.write_text(text)
             return path
         data = tomllib.loads((PROJECTS / base).read_text())
+        _absolute_data_paths(data)
         if mutate:
             mutate(data)
         path.write_text(toml_dumps(data))
         return path
 
     return make
+
+
+def _absolute_data_paths(data: dict) -> None:
+    """Data files are referenced relative to the project file: keep them valid when the copy moves."""
+    for table in data.values():
+        if isinstance(table, dict):
+            for k, v in table.items():
+                if isinstance(v, str) and v.endswith(".csv") and not Path(v).is_absolute():
+                    table[k] = str((PROJECTS / v).resolve())
 
 
 ANSI = re.compile(r"\x1b\[[0-9;]*m")
