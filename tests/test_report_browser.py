@@ -45,6 +45,9 @@ def not_blank(png: Path) -> None:
 @pytest.fixture(scope="module")
 def report_html(tmp_path_factory) -> Path:
     d = tmp_path_factory.mktemp("browser")
+    for sub in EXAMPLE.parent.iterdir():  # the data folders the example refers to
+        if sub.is_dir() and sub.name != "build":
+            shutil.copytree(sub, d / sub.name, dirs_exist_ok=True)
     project = d / EXAMPLE.name
     shutil.copy(EXAMPLE, project)
     result = CliRunner().invoke(app, ["build", str(project), "-o", str(d / "out"), "--format", "html", "-q"])

@@ -25,11 +25,13 @@ EXAMPLE = ROOT / "projects" / "wuai-slurry.toml"
 
 
 def copy_example(tmp_path: Path, edit=None) -> Path:
+    """The example (optionally edited) in ``tmp_path`` with the data folders it refers to."""
+    for d in EXAMPLE.parent.iterdir():
+        if d.is_dir() and d.name != "build":
+            shutil.copytree(d, tmp_path / d.name, dirs_exist_ok=True)
     text = EXAMPLE.read_text()
-    if edit:
-        text = edit(text)
     path = tmp_path / "project.toml"
-    path.write_text(text)
+    path.write_text(edit(text) if edit else text)
     return path
 
 
@@ -75,8 +77,7 @@ def table(html: str, table_id: str) -> list[list[str]]:
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
     d = tmp_path_factory.mktemp("html")
-    project = d / EXAMPLE.name
-    shutil.copy(EXAMPLE, project)
+    project = copy_example(d)
     result = CliRunner().invoke(app, ["build", str(project), "-o", str(d / "out"), "--format", "html,json", "-q"])
     assert result.exit_code in (0, 1), result.output
     return (d / "out" / "report.html").read_text(), json.loads((d / "out" / "results.json").read_text())
@@ -196,7 +197,8 @@ def test_plugin_section_is_numbered_listed_and_placed_after_figures(tmp_path, wi
     assert result.exit_code in (0, 1), result.output
     html = (tmp_path / "out" / "report.html").read_text()
     assert html.index('id="figures"') < html.index('id="sec-measured"') < html.index('id="limitations"')
-    assert 'href="#sec-measured"' in html and "7 Measured data" in html and "plugin-body" in html
+    number = re.search(r'<a href="#sec-measured">(\d+) Measured data</a>', html).group(1)
+    assert f"<h2>{number} Measured data</h2>" in html and "plugin-body" in html
 
 
 @pytest.mark.parametrize("src, why", [

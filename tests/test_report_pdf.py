@@ -23,6 +23,17 @@ EXAMPLE = ROOT / "projects" / "wuai-slurry.toml"
 EPOCH = "1786579200"  # 2026-08-13 00:00 UTC
 
 
+def stage(dest: Path, text: str | None = None, name: str = "wuai-slurry.toml") -> Path:
+    """The example project in ``dest`` with the data folders it refers to (validation/, measured/)."""
+    dest.mkdir(parents=True, exist_ok=True)
+    for d in EXAMPLE.parent.iterdir():
+        if d.is_dir() and d.name != "build":
+            shutil.copytree(d, dest / d.name, dirs_exist_ok=True)
+    path = dest / name
+    path.write_text(EXAMPLE.read_text() if text is None else text)
+    return path
+
+
 def build(project: Path, outdir: Path, fmt: str = "html,pdf,json") -> Path:
     result = CliRunner().invoke(app, ["build", str(project), "-o", str(outdir), "--format", fmt, "-q"])
     assert result.exit_code in (0, 1), result.output
@@ -33,8 +44,7 @@ def build(project: Path, outdir: Path, fmt: str = "html,pdf,json") -> Path:
 def builds(tmp_path_factory):
     """The example built twice from the same input with SOURCE_DATE_EPOCH set."""
     base = tmp_path_factory.mktemp("report")
-    project = base / EXAMPLE.name
-    shutil.copy(EXAMPLE, project)
+    project = stage(base)
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("SOURCE_DATE_EPOCH", EPOCH)
         return build(project, base / "a"), build(project, base / "b")
@@ -177,8 +187,7 @@ def test_figures_have_selectable_text_in_the_bundled_font(out):
 
 
 def test_letter_paper_by_option(tmp_path):
-    project = tmp_path / "letter.toml"
-    project.write_text(EXAMPLE.read_text().replace('paper = "A4"', 'paper = "Letter"'))
+    project = stage(tmp_path, EXAMPLE.read_text().replace('paper = "A4"', 'paper = "Letter"'), "letter.toml")
     out = build(project, tmp_path / "out", "pdf")
     box = pypdf.PdfReader(str(out / "report.pdf")).pages[0].mediabox
     assert (round(float(box.width)), round(float(box.height))) == (612, 792)

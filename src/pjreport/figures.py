@@ -11,6 +11,8 @@ import io
 import re
 from typing import Any, Iterable
 
+import numpy as np
+
 from markupsafe import Markup
 
 COLORS = {"upper": "#c0392b", "best": "#1f5fa8", "lower": "#27864a"}
@@ -101,6 +103,16 @@ def _positions(obj: Any) -> Iterable[float]:
                     yield from _positions(v)
 
 
+def ijs_by_envelope(results: dict) -> dict[str, list[float]]:
+    """IJS positions per envelope when ``results["ijs"]`` is keyed by envelope name
+    (``{"upper": {"positions_m": [...]}, ...}``, as the IJS check writes it); else {}."""
+    data = results.get("ijs")
+    envs = results.get("envelopes", {})
+    if not isinstance(data, dict) or not data or not set(data) <= set(envs):
+        return {}
+    return {name: sorted(_positions(v)) for name, v in data.items() if list(_positions(v))}
+
+
 def measured_series(results: dict) -> dict[str, list[float]] | None:
     """A measured jacking log to overlay: ``results["measured"]`` or ``results["diagnosis"]["measured"]``
     with ``distance_m`` and ``force_kN`` (issue 6 fills it); None when absent."""
@@ -127,13 +139,36 @@ def envelope_figure(results: dict, allowable_kN: float, jack_kN: float | None = 
     if meas:
         ax.plot(meas["distance_m"], meas["force_kN"], color="#222", lw=0, marker=".", ms=2.0, label="measured")
     _limits(ax, allowable_kN, jack_kN)
-    _ijs_marks(ax, ijs_positions(results))
+    per_env = ijs_by_envelope(results)
+    if per_env:  # jacked length at which each station must be in the string, on its envelope
+        for name, pos in per_env.items():
+            y = np.interp(pos, x, results["envelopes"][name]["force_kN"])
+            ax.plot(pos, y, ls="none", marker="v", ms=5, color=COLORS.get(name, "k"), label=f"IJS needed ({name})")
+            for j, (xp, yp) in enumerate(zip(pos, y)):
+                ax.annotate(f"IJS {j + 1}", (xp, yp), fontsize=5.5, xytext=(0, 5), textcoords="offset points", ha="center")
+    else:
+        _ijs_marks(ax, ijs_positions(results))
+    _clip_far_comparisons(ax, results, allowable_kN)
     ax.set_xlabel("Drive length [m]")
     ax.set_ylabel("Jacking force [kN]")
     ax.set_xlim(0, max(x))
     ax.set_ylim(bottom=0)
-    ax.legend(fontsize=6.5, loc="upper left", ncol=2)
+    if len(ax.get_legend_handles_labels()[1]) > 8:  # many comparisons: legend beside the axes
+        ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    else:
+        ax.legend(fontsize=6.5, loc="upper left", ncol=2)
     return svg_of(fig)
+
+
+def _clip_far_comparisons(ax, results: dict, allowable_kN: float) -> None:
+    """A comparison far above the envelopes would flatten them: clip at 1.5 x the larger of
+    the allowable force and the envelopes, and say so."""
+    env_max = max(max(v for v in env["force_kN"] if v is not None) for env in results["envelopes"].values())
+    top = 1.5 * max(allowable_kN, env_max)
+    if ax.get_ylim()[1] > top:
+        ax.set_ylim(top=top)
+        ax.text(0.99, 0.98, "comparisons clipped: see the comparator table", transform=ax.transAxes,
+                ha="right", va="top", fontsize=6.5, color="#555")
 
 
 def _limits(ax, allowable_kN: float, jack_kN: float | None) -> None:
@@ -174,7 +209,7 @@ def components_figure(results: dict, envelope: str = "best") -> Markup:
     env = results["envelopes"][envelope]
     layers = [("face", results["face"]["force_kN"], "#8a8a8a"), ("friction", env["friction_kN"], COLORS["best"])]
     if env.get("gradient_kN"):
-        layers.append(("gradient (pipe weight downslope)", env["gradient_kN"], "#d9a441"))
+        layers.append(("pipe weight along gradient (< 0 downslope)", env["gradient_kN"], "#d9a441"))
     totals = [[sum(v[i] for _, v, _ in layers[:k + 1]) for i in range(len(results["stations_m"]))] for k in range(len(layers))]
     idx = keep_points(results["stations_m"], totals)
     x = [results["stations_m"][i] for i in idx]

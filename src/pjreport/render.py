@@ -122,7 +122,14 @@ def jinja_env():
     env.filters["math"] = mathfmt
     env.filters["num"] = num
     env.filters["css_string"] = css_string
+    env.filters["cell"] = _cell
     return env
+
+
+def _cell(value: Any) -> str:
+    from pjreport.report import cell
+
+    return cell(value)
 
 
 # ------------------------------------------------------------------------ fonts
@@ -286,3 +293,8 @@ def render_pdf(html_text: str, base_dir: Path, allowed: list[Path],
     except FatalURLFetchingError as exc:
         raise InputError(f"report asset refused: {exc}",
                          hint="reports may use only data: URLs and files in the project folder") from None
+
+
+# ------------------------------------------------------------------------ figure helpers, old names
+# Report-section plugins written against the first renderer import these from here.
+from pjreport.figures import COLORS, pyplot as _mpl, svg_of  # noqa: E402,F401

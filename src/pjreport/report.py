@@ -109,31 +109,49 @@ def check_line(c: dict) -> str:
             f"{rel} 1.00 → {c['status']}")
 
 
-def comparator_rows(results: dict) -> list[dict[str, Any]]:
+def comparator_rows(results: dict, registry) -> list[dict[str, Any]]:
+    """Each comparator band: maximum over the drive, where, ratio to the best envelope."""
     rows = []
     x = results["stations_m"]
+    best = results["envelopes"]["best"]["max_force_kN"]
     for cid, comp in sorted(results.get("comparators", {}).items()):
+        model = registry.models.get("comparator", {}).get(cid)
         for band, vals in comp["force_kN"].items():
             finite = [(v, xi) for v, xi in zip(vals, x) if v is not None]
             if finite:
                 v, at = max(finite)
-                rows.append({"id": cid, "band": band, "max_kN": v, "at_m": at, "notes": comp.get("notes", [])})
+                rows.append({"id": cid, "title": model.title if model else cid, "band": band, "max_kN": v, "at_m": at,
+                             "ratio": v / best if best else None, "notes": comp.get("notes", []),
+                             "provisional": comp.get("provisional", bool(getattr(model, "provisional", False)))})
     return rows
 
 
 def ijs_table(results: dict) -> dict[str, Any] | None:
     """The intermediate jacking stations as a table (columns from the data), or None when the
-    results have no ``ijs`` key; ``rows`` is empty when the key says none are needed."""
-    if "ijs" not in results or results["ijs"] is None:
+    results have no ``ijs`` key. Shapes: per envelope (``{"upper": {"count":.., "positions_m": [..]}}``,
+    the IJS check), a dict with ``stations``/``positions_m``, or a list of positions or dicts."""
+    data = results.get("ijs")
+    if data is None:
         return None
-    data = results["ijs"]
-    items = data.get("stations", data.get("positions_m", [])) if isinstance(data, dict) else data
-    rows = [it if isinstance(it, dict) else {"position_m": it} for it in items or []]
-    if not rows and figures.ijs_positions(results):
-        rows = [{"position_m": x} for x in figures.ijs_positions(results)]
+    if isinstance(data, dict) and data and all(isinstance(v, dict) for v in data.values()):
+        rows = [{"envelope": k, **{c: v for c, v in d.items() if c != "envelope"}} for k, d in data.items()]
+    else:
+        items = data.get("stations", data.get("positions_m", [])) if isinstance(data, dict) else data
+        rows = [it if isinstance(it, dict) else {"position_m": it} for it in items or []]
     cols = list(dict.fromkeys(k for r in rows for k in r))
     extra = {k: v for k, v in data.items() if not isinstance(v, (list, dict))} if isinstance(data, dict) else {}
-    return {"columns": cols, "rows": rows, "extra": extra}
+    return {"columns": cols, "rows": rows, "extra": extra, "per_envelope": bool(rows) and "envelope" in cols}
+
+
+def cell(value: Any) -> str:
+    """A table cell of free-form data: numbers as everywhere, lists joined, None as a dash."""
+    if isinstance(value, bool) or value is None:
+        return "–" if value is None else str(value)
+    if isinstance(value, (int, float)):
+        return num(value, 4)
+    if isinstance(value, (list, tuple)):
+        return ", ".join(cell(v) for v in value) or "none"
+    return str(value)
 
 
 # ------------------------------------------------------------------------ basis, references
@@ -198,6 +216,7 @@ def traces_at(outcome, i: int) -> list:
     out += _merge_same(t for name in ("upper", "best", "lower") if (t := outcome.normal["results"][name].traces.get(i)))
     if outcome.deviation.trace is not None:
         out.append(outcome.deviation.trace)
+    out += [res.trace for res in outcome.comparators.values() if res.trace is not None]
     return out
 
 
@@ -317,7 +336,7 @@ def context(loaded, registry, outcome, results: dict, fig: dict | None = None) -
         "results": results, "revisions": revision_rows(p, date), "signatures": signature_rows(p, date),
         "toc": toc(extra), "sec": {s["id"]: s for s in toc(extra)},
         "envelope_rows": envelope_rows(outcome, results), "checks": results["checks"],
-        "check_lines": [check_line(c) for c in results["checks"]], "comparators": comparator_rows(results),
+        "check_lines": [check_line(c) for c in results["checks"]], "comparators": comparator_rows(results, registry),
         "ijs": ijs_table(results), "warnings": results["warnings"],
         "models_used": outcome.models_used, "codes": codes_cited(cited),
         "inputs": inputs, "assumptions": assumption_list, "aref": aref,
