@@ -1,0 +1,329 @@
+"""The step loop: many steps per compiled call, race-free parallel force evaluation.
+
+One step (leapfrog, velocities half a step behind positions):
+
+1. rebuild the lists if invalid (:func:`.neighbors.build_lists`);
+2. **pair pass** (``prange`` over particle blocks, rows of the Verlet CSR): each
+   contact writes its own force, torques and shear spring -- no scatter;
+3. bonds (serial, few), into per-particle bond accumulators;
+4. **particle pass** (``prange`` over particle blocks): gather the contact forces of
+   particle ``i`` through its own CSR row (+) and the transpose CSR (-), evaluate its
+   wall contacts, then integrate::
+
+       F = F_contact + m g ;  F <- F - alpha |F| sgn(v)   (local damping, per DOF)
+       v(t+dt/2) = v(t-dt/2) + F/m dt ;  x(t+dt) = x(t) + v(t+dt/2) dt
+       (same for omega with the torque and I = m R^2/2)
+
+   Fixed particles move kinematically with their prescribed velocity;
+5. clumps (rigid bodies from their pebbles' forces);
+6. walls: reduce forces, servo, move;
+7. blow-up checks (non-finite or too large kinetic energy, overlap bound) and the
+   Verlet criterion (max particle or wall displacement > skin/2 -> rebuild).
+
+All sums are taken in a fixed order over a fixed number of blocks, so results do not
+depend on the thread count.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .bonds import bond_forces
+from .clumps import clump_pass
+from .contact import damping_coeff, linear_contact, segment_closest
+from .neighbors import build_lists
+from .state import (I_FAILSTEP, I_MODEL, I_NBLK, I_NOTENSION, I_NPAIR, I_NWC, I_STATUS,
+                    I_STEP, I_VALID, P_ALPHA, P_BN, P_BS, P_DT, P_FAILVAL, P_GN, P_GT,
+                    P_GX, P_GY, P_KE, P_KEB, P_KN, P_KS, P_MAXOV, P_MU, P_OVB, P_SKIN,
+                    P_TIME, ST_BLOWUP_KE, ST_BLOWUP_OV, ST_OK, W_BN, W_BS, W_GN, W_GT,
+                    W_KN, W_KS, W_MU, W_P0X, W_P0Y, W_P1X, W_P1Y, W_VX, W_VY)
+from .walls import update_walls
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def pair_pass(P, C, prm, model, no_tension, nblk, blk_ov):
+    """Evaluate every disc-disc pair of the Verlet list (writes per-contact results)."""
+    n = P.x.shape[0]
+    dt = prm[P_DT]
+    kn = prm[P_KN]
+    ks = prm[P_KS]
+    mu = prm[P_MU]
+    gn = prm[P_GN]
+    gt = prm[P_GT]
+    bn = prm[P_BN]
+    bs = prm[P_BS]
+    x = P.x
+    y = P.y
+    vx = P.vx
+    vy = P.vy
+    w = P.w
+    r = P.r
+    inv_m = P.inv_m
+    ptr = C.ptr
+    cj = C.cj
+    hxa = C.hx
+    hya = C.hy
+    fcx = C.fcx
+    fcy = C.fcy
+    tqi = C.tqi
+    tqj = C.tqj
+    lammps = model == 1
+    for b in prange(nblk):
+        lo = b * n // nblk
+        hi = (b + 1) * n // nblk
+        ovr = 0.0
+        for i in range(lo, hi):
+            xi = x[i]
+            yi = y[i]
+            ri = r[i]
+            vxi = vx[i]
+            vyi = vy[i]
+            wi = w[i]
+            imi = inv_m[i]
+            for k in range(ptr[i], ptr[i + 1]):
+                j = cj[k]
+                dx = xi - x[j]
+                dy = yi - y[j]
+                rs = ri + r[j]
+                d2 = dx * dx + dy * dy
+                if d2 >= rs * rs:
+                    hxa[k] = 0.0
+                    hya[k] = 0.0
+                    fcx[k] = 0.0
+                    fcy[k] = 0.0
+                    tqi[k] = 0.0
+                    tqj[k] = 0.0
+                    continue
+                d = math.sqrt(d2)
+                invd = 1.0 / d
+                nx = dx * invd
+                ny = dy * invd
+                ov = rs - d
+                if lammps:
+                    ai = ri
+                    aj = r[j]
+                else:
+                    ai = ri - 0.5 * ov
+                    aj = r[j] - 0.5 * ov
+                meff = 1.0 / (imi + inv_m[j])
+                cn = damping_coeff(meff, kn, gn, bn)
+                ct = damping_coeff(meff, ks, gt, bs)
+                fx, fy, cross, hx, hy = linear_contact(
+                    nx, ny, ov, vxi - vx[j], vyi - vy[j], wi, w[j], ai, aj, hxa[k], hya[k],
+                    kn, ks, mu, cn, ct, dt, model, no_tension)
+                hxa[k] = hx
+                hya[k] = hy
+                fcx[k] = fx
+                fcy[k] = fy
+                tqi[k] = -ai * cross
+                tqj[k] = -aj * cross
+                q = ov / min(ri, r[j])
+                if q > ovr:
+                    ovr = q
+        blk_ov[b] = ovr
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def particle_pass(P, C, WC, W, prm, model, no_tension, nblk, has_bonds,
+                  blk_disp2, blk_ke, blk_ov):
+    """Gather forces per particle (own row +, transpose -, walls, bonds) and integrate."""
+    n = P.x.shape[0]
+    dt = prm[P_DT]
+    gx = prm[P_GX]
+    gy = prm[P_GY]
+    alpha = prm[P_ALPHA]
+    x = P.x
+    y = P.y
+    vx = P.vx
+    vy = P.vy
+    w = P.w
+    r = P.r
+    ptr = C.ptr
+    fcx = C.fcx
+    fcy = C.fcy
+    tqi = C.tqi
+    tqj = C.tqj
+    tptr = C.tptr
+    tidx = C.tidx
+    wptr = WC.ptr
+    ww = WC.ww
+    whx = WC.hx
+    why = WC.hy
+    wfx = WC.fx
+    wfy = WC.fy
+    wtouch = WC.touch
+    pfx = P.fx
+    pfy = P.fy
+    ptq = P.tq
+    pm = P.m
+    pI = P.I
+    inv_m = P.inv_m
+    inv_I = P.inv_I
+    th = P.th
+    x0 = P.x0
+    y0 = P.y0
+    body = P.body
+    fixed = P.fixed
+    bfx = P.bfx
+    bfy = P.bfy
+    btq = P.btq
+    lammps = model == 1
+    # NB: arrays are bound to locals -- writes through a namedtuple attribute inside
+    # prange are lost (numba 0.68 parfor lowering).
+    for b in prange(nblk):
+        lo = b * n // nblk
+        hi = (b + 1) * n // nblk
+        dmax = 0.0
+        ke = 0.0
+        ovr = 0.0
+        for i in range(lo, hi):
+            fx = 0.0
+            fy = 0.0
+            t = 0.0
+            for k in range(ptr[i], ptr[i + 1]):
+                fx += fcx[k]
+                fy += fcy[k]
+                t += tqi[k]
+            for q in range(tptr[i], tptr[i + 1]):
+                k = tidx[q]
+                fx -= fcx[k]
+                fy -= fcy[k]
+                t += tqj[k]
+            for k in range(wptr[i], wptr[i + 1]):
+                wl = ww[k]
+                cx, cy = segment_closest(x[i], y[i], W[wl, W_P0X], W[wl, W_P0Y],
+                                         W[wl, W_P1X], W[wl, W_P1Y])
+                dx = x[i] - cx
+                dy = y[i] - cy
+                d2 = dx * dx + dy * dy
+                ri = r[i]
+                if d2 >= ri * ri:
+                    whx[k] = 0.0
+                    why[k] = 0.0
+                    wfx[k] = 0.0
+                    wfy[k] = 0.0
+                    wtouch[k] = 0
+                    continue
+                d = math.sqrt(d2)
+                nx = dx / d
+                ny = dy / d
+                ov = ri - d
+                ai = ri if lammps else ri - 0.5 * ov
+                meff = pm[i]
+                wkn = W[wl, W_KN]
+                wks = W[wl, W_KS]
+                cn = damping_coeff(meff, wkn, W[wl, W_GN], W[wl, W_BN])
+                ct = damping_coeff(meff, wks, W[wl, W_GT], W[wl, W_BS])
+                cfx, cfy, cross, hx, hy = linear_contact(
+                    nx, ny, ov, vx[i] - W[wl, W_VX], vy[i] - W[wl, W_VY], w[i], 0.0, ai, 0.0,
+                    whx[k], why[k], wkn, wks, W[wl, W_MU], cn, ct, dt, model, no_tension)
+                whx[k] = hx
+                why[k] = hy
+                wfx[k] = cfx
+                wfy[k] = cfy
+                wtouch[k] = 1
+                fx += cfx
+                fy += cfy
+                t -= ai * cross
+                if ov / ri > ovr:
+                    ovr = ov / ri
+            if has_bonds:
+                fx += bfx[i]
+                fy += bfy[i]
+                t += btq[i]
+            pfx[i] = fx
+            pfy[i] = fy
+            ptq[i] = t
+            if body[i] >= 0:
+                continue  # clump pebble: moved by clump_pass
+            if fixed[i] == 0:
+                m = pm[i]
+                fx += m * gx
+                fy += m * gy
+                if alpha > 0.0:
+                    fx -= alpha * abs(fx) * np.sign(vx[i])
+                    fy -= alpha * abs(fy) * np.sign(vy[i])
+                    t -= alpha * abs(t) * np.sign(w[i])
+                vx[i] += fx * inv_m[i] * dt
+                vy[i] += fy * inv_m[i] * dt
+                w[i] += t * inv_I[i] * dt
+            x[i] += vx[i] * dt
+            y[i] += vy[i] * dt
+            th[i] += w[i] * dt
+            ddx = x[i] - x0[i]
+            ddy = y[i] - y0[i]
+            d2 = ddx * ddx + ddy * ddy
+            if d2 > dmax:
+                dmax = d2
+            ke += 0.5 * (pm[i] * (vx[i] * vx[i] + vy[i] * vy[i]) + pI[i] * w[i] * w[i])
+        blk_disp2[b] = dmax
+        blk_ke[b] = ke
+        if ovr > blk_ov[b]:
+            blk_ov[b] = ovr
+
+
+@njit(cache=True, error_model="numpy")
+def run_steps(P, C, WC, W, WI, B, BI, BJ, CL, CPTR, CIDX, prm, ip, nsteps):
+    """Advance ``nsteps`` steps.  Returns the number of steps done; ``ip[I_STATUS]``
+    tells why it stopped early (capacity needed or blow-up)."""
+    nblk = ip[I_NBLK]
+    model = ip[I_MODEL]
+    no_tension = ip[I_NOTENSION] != 0
+    dt = prm[P_DT]
+    half2 = (0.5 * prm[P_SKIN]) ** 2
+    blk_disp2 = np.zeros(nblk)
+    blk_ke = np.zeros(nblk)
+    blk_ov = np.zeros(nblk)
+    ncl = CL.shape[0]
+    cdisp2 = np.zeros(ncl)
+    cke = np.zeros(ncl)
+    has_bonds = B.shape[0] > 0
+    ip[I_STATUS] = ST_OK
+    for s in range(nsteps):
+        if ip[I_VALID] == 0:
+            st = build_lists(P, C, WC, W, BI, BJ, CPTR, CIDX, prm, ip)
+            if st != ST_OK:
+                ip[I_STATUS] = st
+                return s
+        pair_pass(P, C, prm, model, no_tension, nblk, blk_ov)
+        if has_bonds:
+            bond_forces(P, B, BI, BJ, dt)
+        particle_pass(P, C, WC, W, prm, model, no_tension, nblk, has_bonds,
+                      blk_disp2, blk_ke, blk_ov)
+        ke = 0.0
+        dmax2 = 0.0
+        ovmax = 0.0
+        for b in range(nblk):
+            ke += blk_ke[b]
+            if blk_disp2[b] > dmax2:
+                dmax2 = blk_disp2[b]
+            if blk_ov[b] > ovmax:
+                ovmax = blk_ov[b]
+        if ncl > 0:
+            clump_pass(P, CL, CPTR, CIDX, dt, prm[P_GX], prm[P_GY], prm[P_ALPHA], cdisp2, cke)
+            for c in range(ncl):
+                ke += cke[c]
+                if cdisp2[c] > dmax2:
+                    dmax2 = cdisp2[c]
+        wdmax = 0.0
+        if W.shape[0] > 0:
+            wdmax = update_walls(W, WI, WC, ip[I_NWC], dt)
+        ip[I_STEP] += 1
+        prm[P_TIME] += dt
+        prm[P_KE] = ke
+        prm[P_MAXOV] = ovmax
+        if not (ke <= prm[P_KEB]):  # also catches NaN
+            ip[I_STATUS] = ST_BLOWUP_KE
+            ip[I_FAILSTEP] = ip[I_STEP]
+            prm[P_FAILVAL] = ke
+            return s + 1
+        if not (ovmax <= prm[P_OVB]):
+            ip[I_STATUS] = ST_BLOWUP_OV
+            ip[I_FAILSTEP] = ip[I_STEP]
+            prm[P_FAILVAL] = ovmax
+            return s + 1
+        if dmax2 > half2 or wdmax * wdmax > half2:
+            ip[I_VALID] = 0
+    return nsteps

@@ -1,0 +1,431 @@
+"""O(N) contact detection: counting-sort cell grid, Verlet list (CSR), history transfer.
+
+* Cell size ``>= 2 r_max + skin`` so every pair with ``d < R_i + R_j + skin`` lies in
+  the same or an adjacent cell; pairs are found with the half stencil (own cell with a
+  later slot, plus the 4 forward cells), so each pair is stored once, in the row of one
+  of its particles.
+* The list is valid while no particle has moved more than ``skin/2`` and no wall
+  more than ``skin/2`` since the build (pairs: ``2*skin/2 = skin``; disc-wall
+  candidates are kept for a gap ``< skin``: ``skin/2 + skin/2``).
+* Every ``reorder_every`` builds the particle arrays are permuted into cell order
+  (memory locality); the history is keyed by persistent ids (``pid``), never by slot.
+* History transfer: old contacts with a non-zero shear spring are stored under the
+  key ``min(pid)*NPID + max(pid)`` with the spring oriented from the smaller to the
+  larger pid, sorted, and looked up by binary search for each new pair (disc-wall:
+  key ``pid*n_walls + wall``).  Contacts absent from the new list are dropped.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from .contact import segment_closest
+from .state import (I_LASTREBUILD, I_NEED, I_NPAIR, I_NREBUILD, I_NWC, I_REORDER_EVERY,
+                    I_SINCE_REORDER, I_STEP, I_VALID, P_SKIN, ST_NEED_PAIRS, ST_NEED_WALLS,
+                    ST_OK, W_P0X, W_P0Y, W_P1X, W_P1Y, W_REFX, W_REFY)
+
+
+@njit(cache=True)
+def cell_sort(x, y, r, skin):
+    """Counting sort of particles into a square grid.
+
+    Returns ``(cell, start, order, ncx, ncy)``: cell id per particle, exclusive prefix
+    sum of cell counts (``start[c]:start[c+1]`` are the slots of cell ``c``) and the
+    particle index in each slot.
+    """
+    n = x.shape[0]
+    xmin = x.min() if n else 0.0
+    xmax = x.max() if n else 0.0
+    ymin = y.min() if n else 0.0
+    ymax = y.max() if n else 0.0
+    rmax = r.max() if n else 1.0
+    cs = 2.0 * rmax + skin
+    ncx = int((xmax - xmin) / cs) + 1
+    ncy = int((ymax - ymin) / cs) + 1
+    while ncx * ncy > 4 * n + 64:  # a far-away particle must not blow up the grid
+        cs *= 1.5
+        ncx = int((xmax - xmin) / cs) + 1
+        ncy = int((ymax - ymin) / cs) + 1
+    inv = 1.0 / cs
+    cell = np.empty(n, np.int64)
+    nc = ncx * ncy
+    start = np.zeros(nc + 1, np.int64)
+    for i in range(n):
+        cx = min(int((x[i] - xmin) * inv), ncx - 1)
+        cy = min(int((y[i] - ymin) * inv), ncy - 1)
+        c = cy * ncx + cx
+        cell[i] = c
+        start[c + 1] += 1
+    for c in range(nc):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    order = np.empty(n, np.int64)
+    for i in range(n):
+        c = cell[i]
+        order[fill[c]] = i
+        fill[c] += 1
+    return cell, start, order, ncx, ncy
+
+
+@njit(cache=True)
+def _pair_ok(i, j, x, y, r, body, cut2skin):
+    if body[i] >= 0 and body[i] == body[j]:
+        return False
+    dx = x[i] - x[j]
+    dy = y[i] - y[j]
+    rc = r[i] + r[j] + cut2skin
+    return dx * dx + dy * dy < rc * rc
+
+
+@njit(cache=True, parallel=True)
+def _pairs(x, y, r, body, skin, cell, start, order, slot, ncx, ncy, fill, counts, ptr, cj):
+    """Half-stencil pair search: count pairs per row (``fill`` False) or write them."""
+    n = x.shape[0]
+    for i in prange(n):
+        c = cell[i]
+        cx = c % ncx
+        cy = c // ncx
+        k = ptr[i]
+        cnt = 0
+        for q in range(5):
+            if q == 0:
+                ox, oy = 0, 0
+            elif q == 1:
+                ox, oy = 1, 0
+            elif q == 2:
+                ox, oy = -1, 1
+            elif q == 3:
+                ox, oy = 0, 1
+            else:
+                ox, oy = 1, 1
+            ux = cx + ox
+            uy = cy + oy
+            if ux < 0 or ux >= ncx or uy >= ncy:
+                continue
+            cc = uy * ncx + ux
+            s0 = start[cc]
+            if q == 0:
+                s0 = slot[i] + 1  # own cell: only later slots
+            for s in range(s0, start[cc + 1]):
+                j = order[s]
+                if _pair_ok(i, j, x, y, r, body, skin):
+                    if fill:
+                        cj[k] = j
+                        k += 1
+                    else:
+                        cnt += 1
+        if not fill:
+            counts[i] = cnt
+
+
+@njit(cache=True)
+def _count_walls(x, y, r, W, skin, counts):
+    n = x.shape[0]
+    nw = W.shape[0]
+    for i in prange(n):
+        cnt = 0
+        for w in range(nw):
+            cx, cy = segment_closest(x[i], y[i], W[w, W_P0X], W[w, W_P0Y], W[w, W_P1X], W[w, W_P1Y])
+            dx = x[i] - cx
+            dy = y[i] - cy
+            rc = r[i] + skin
+            if dx * dx + dy * dy < rc * rc:
+                cnt += 1
+        counts[i] = cnt
+
+
+@njit(cache=True)
+def _fill_walls(x, y, r, W, skin, ptr, ww):
+    n = x.shape[0]
+    nw = W.shape[0]
+    for i in prange(n):
+        k = ptr[i]
+        for w in range(nw):
+            cx, cy = segment_closest(x[i], y[i], W[w, W_P0X], W[w, W_P0Y], W[w, W_P1X], W[w, W_P1Y])
+            dx = x[i] - cx
+            dy = y[i] - cy
+            rc = r[i] + skin
+            if dx * dx + dy * dy < rc * rc:
+                ww[k] = w
+                k += 1
+
+
+@njit(cache=True)
+def _perm_f(a, order, tmp):
+    for q in range(order.shape[0]):
+        tmp[q] = a[order[q]]
+    a[:] = tmp
+
+
+@njit(cache=True)
+def _perm_i(a, order):
+    tmp = a.copy()
+    for q in range(order.shape[0]):
+        a[q] = tmp[order[q]]
+
+
+@njit(cache=True)
+def permute_particles(P, order):
+    """Permute every particle array so that new slot ``q`` holds old particle ``order[q]``."""
+    tmp = np.empty(order.shape[0])
+    _perm_f(P.x, order, tmp)
+    _perm_f(P.y, order, tmp)
+    _perm_f(P.vx, order, tmp)
+    _perm_f(P.vy, order, tmp)
+    _perm_f(P.w, order, tmp)
+    _perm_f(P.th, order, tmp)
+    _perm_f(P.fx, order, tmp)
+    _perm_f(P.fy, order, tmp)
+    _perm_f(P.tq, order, tmp)
+    _perm_f(P.r, order, tmp)
+    _perm_f(P.m, order, tmp)
+    _perm_f(P.inv_m, order, tmp)
+    _perm_f(P.I, order, tmp)
+    _perm_f(P.inv_I, order, tmp)
+    _perm_f(P.ox, order, tmp)
+    _perm_f(P.oy, order, tmp)
+    _perm_f(P.x0, order, tmp)
+    _perm_f(P.y0, order, tmp)
+    _perm_f(P.bfx, order, tmp)
+    _perm_f(P.bfy, order, tmp)
+    _perm_f(P.btq, order, tmp)
+    _perm_i(P.pid, order)
+    _perm_i(P.body, order)
+    _perm_i(P.fixed, order)
+
+
+@njit(cache=True)
+def _old_pair_history(P, C, npid):
+    """Compact (sorted keys, hx, hy) of the current contacts with a non-zero spring."""
+    n = P.x.shape[0]
+    ptr = C.ptr
+    cnt = 0
+    for k in range(ptr[n]):
+        if C.hx[k] != 0.0 or C.hy[k] != 0.0:
+            cnt += 1
+    keys = np.empty(cnt, np.int64)
+    hx = np.empty(cnt)
+    hy = np.empty(cnt)
+    q = 0
+    for i in range(n):
+        for k in range(ptr[i], ptr[i + 1]):
+            if C.hx[k] != 0.0 or C.hy[k] != 0.0:
+                a = P.pid[i]
+                b = P.pid[C.cj[k]]
+                if a < b:
+                    keys[q] = a * npid + b
+                    hx[q] = C.hx[k]
+                    hy[q] = C.hy[k]
+                else:
+                    keys[q] = b * npid + a
+                    hx[q] = -C.hx[k]
+                    hy[q] = -C.hy[k]
+                q += 1
+    srt = np.argsort(keys)
+    return keys[srt], hx[srt], hy[srt]
+
+
+@njit(cache=True)
+def _old_wall_history(P, WC, nw):
+    n = P.x.shape[0]
+    ptr = WC.ptr
+    cnt = 0
+    for k in range(ptr[n]):
+        if WC.hx[k] != 0.0 or WC.hy[k] != 0.0:
+            cnt += 1
+    keys = np.empty(cnt, np.int64)
+    hx = np.empty(cnt)
+    hy = np.empty(cnt)
+    q = 0
+    for i in range(n):
+        for k in range(ptr[i], ptr[i + 1]):
+            if WC.hx[k] != 0.0 or WC.hy[k] != 0.0:
+                keys[q] = P.pid[i] * nw + WC.ww[k]
+                hx[q] = WC.hx[k]
+                hy[q] = WC.hy[k]
+                q += 1
+    srt = np.argsort(keys)
+    return keys[srt], hx[srt], hy[srt]
+
+
+@njit(cache=True)
+def _restore_pairs(P, C, npid, keys, hx, hy):
+    n = P.x.shape[0]
+    nk = keys.shape[0]
+    pid = P.pid
+    cptr = C.ptr
+    cj = C.cj
+    chx = C.hx
+    chy = C.hy
+    fcx = C.fcx
+    fcy = C.fcy
+    tqi = C.tqi
+    tqj = C.tqj
+    for i in prange(n):  # arrays bound to locals: prange writes via tuple attributes are lost
+        for k in range(cptr[i], cptr[i + 1]):
+            chx[k] = 0.0
+            chy[k] = 0.0
+            fcx[k] = 0.0
+            fcy[k] = 0.0
+            tqi[k] = 0.0
+            tqj[k] = 0.0
+            if nk == 0:
+                continue
+            a = pid[i]
+            b = pid[cj[k]]
+            sgn = 1.0
+            if a < b:
+                key = a * npid + b
+            else:
+                key = b * npid + a
+                sgn = -1.0
+            q = np.searchsorted(keys, key)
+            if q < nk and keys[q] == key:
+                chx[k] = sgn * hx[q]
+                chy[k] = sgn * hy[q]
+
+
+@njit(cache=True)
+def _restore_walls(P, WC, nw, keys, hx, hy):
+    n = P.x.shape[0]
+    nk = keys.shape[0]
+    pid = P.pid
+    wptr = WC.ptr
+    ww = WC.ww
+    whx = WC.hx
+    why = WC.hy
+    wfx = WC.fx
+    wfy = WC.fy
+    wt = WC.touch
+    for i in prange(n):
+        for k in range(wptr[i], wptr[i + 1]):
+            whx[k] = 0.0
+            why[k] = 0.0
+            wfx[k] = 0.0
+            wfy[k] = 0.0
+            wt[k] = 0
+            if nk == 0:
+                continue
+            key = pid[i] * nw + ww[k]
+            q = np.searchsorted(keys, key)
+            if q < nk and keys[q] == key:
+                whx[k] = hx[q]
+                why[k] = hy[q]
+
+
+@njit(cache=True)
+def build_lists(P, C, WC, W, BI, BJ, CPTR, CIDX, prm, ip):
+    """Rebuild the Verlet list, the disc-wall candidate list and the clump CSR.
+
+    Returns ``ST_OK`` or ``ST_NEED_PAIRS`` / ``ST_NEED_WALLS`` with ``ip[I_NEED]`` set
+    to the required capacity (nothing is modified in that case).
+    """
+    n = P.x.shape[0]
+    nw = W.shape[0]
+    skin = prm[P_SKIN]
+    cell, start, order, ncx, ncy = cell_sort(P.x, P.y, P.r, skin)
+    slot = np.empty(n, np.int64)
+    for q in range(n):
+        slot[order[q]] = q
+    counts = np.empty(n, np.int64)
+    dummy = np.zeros(1, np.int32)
+    _pairs(P.x, P.y, P.r, P.body, skin, cell, start, order, slot, ncx, ncy, False, counts,
+           np.zeros(n, np.int64), dummy)
+    npair = counts.sum()
+    if npair > C.cj.shape[0]:
+        ip[I_NEED] = npair
+        return ST_NEED_PAIRS
+    wcounts = np.zeros(n, np.int64)
+    if nw > 0:
+        _count_walls(P.x, P.y, P.r, W, skin, wcounts)
+    nwc = wcounts.sum()
+    if nwc > WC.ww.shape[0]:
+        ip[I_NEED] = nwc
+        return ST_NEED_WALLS
+
+    npid = 1
+    if n > 0:
+        npid = P.pid.max() + 1
+    pk, phx, phy = _old_pair_history(P, C, npid)
+    wk, whx, why = _old_wall_history(P, WC, max(nw, 1))
+
+    # periodic reorder into cell order (locality of the j accesses)
+    reorder = ip[I_SINCE_REORDER] >= ip[I_REORDER_EVERY]
+    if reorder and n > 0:
+        permute_particles(P, order)
+        inv = np.empty(n, np.int64)
+        for q in range(n):
+            inv[order[q]] = q
+        for b in range(BI.shape[0]):
+            BI[b] = inv[BI[b]]
+            BJ[b] = inv[BJ[b]]
+        cell2 = np.empty(n, np.int64)
+        counts2 = np.empty(n, np.int64)
+        wcounts2 = np.empty(n, np.int64)
+        for q in range(n):
+            cell2[q] = cell[order[q]]
+            counts2[q] = counts[order[q]]
+            wcounts2[q] = wcounts[order[q]]
+            order[q] = q
+            slot[q] = q
+        cell = cell2
+        counts = counts2
+        wcounts = wcounts2
+        ip[I_SINCE_REORDER] = 0
+    else:
+        ip[I_SINCE_REORDER] += 1
+
+    ptr = C.ptr
+    ptr[0] = 0
+    for i in range(n):
+        ptr[i + 1] = ptr[i] + counts[i]
+    _pairs(P.x, P.y, P.r, P.body, skin, cell, start, order, slot, ncx, ncy, True, counts, ptr, C.cj)
+    # transpose CSR: contacts in which particle i is the partner j (serial: deterministic)
+    tptr = C.tptr
+    tptr[:] = 0
+    for k in range(npair):
+        tptr[C.cj[k] + 1] += 1
+    for i in range(n):
+        tptr[i + 1] += tptr[i]
+    fill = tptr[:-1].copy()
+    for k in range(npair):
+        j = C.cj[k]
+        C.tidx[fill[j]] = k
+        fill[j] += 1
+    _restore_pairs(P, C, npid, pk, phx, phy)
+
+    wptr = WC.ptr
+    wptr[0] = 0
+    for i in range(n):
+        wptr[i + 1] = wptr[i] + wcounts[i]
+    if nw > 0:
+        _fill_walls(P.x, P.y, P.r, W, skin, wptr, WC.ww)
+        _restore_walls(P, WC, nw, wk, whx, why)
+
+    # clump membership CSR
+    ncl = CPTR.shape[0] - 1
+    if ncl > 0:
+        CPTR[:] = 0
+        for i in range(n):
+            if P.body[i] >= 0:
+                CPTR[P.body[i] + 1] += 1
+        for c in range(ncl):
+            CPTR[c + 1] += CPTR[c]
+        cf = CPTR[:-1].copy()
+        for i in range(n):
+            b = P.body[i]
+            if b >= 0:
+                CIDX[cf[b]] = i
+                cf[b] += 1
+
+    P.x0[:] = P.x
+    P.y0[:] = P.y
+    for w in range(nw):
+        W[w, W_REFX] = W[w, W_P0X]
+        W[w, W_REFY] = W[w, W_P0Y]
+    ip[I_NPAIR] = npair
+    ip[I_NWC] = nwc
+    ip[I_NREBUILD] += 1
+    ip[I_LASTREBUILD] = ip[I_STEP]
+    ip[I_VALID] = 1
+    return ST_OK
