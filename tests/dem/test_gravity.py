@@ -29,12 +29,13 @@ def test_settled_column_floor_reaction_equals_weight():
     y = j * math.sqrt(3) * r0 + 1.05 * r0
     r = rng.uniform(0.8, 1.0, x.size) * r0
     width = (ncol + 0.5) * 2 * r0 + 1.1 * r0
-    sim = Simulation(kn=1e6, ks=3e5, mu=0.5, local_damping=0.7, beta_n=0.2, dt=2e-6)
+    # viscous dashpots settle a pile cleanly; local damping leaves free rolling undamped
+    sim = Simulation(kn=1e6, ks=3e5, mu=0.5, local_damping=0.0, beta_n=0.5, beta_s=0.5, dt=2e-6)
     sim.add_discs(x, y, r, rho)
     sim.add_wall((0, 0), (width, 0))                       # floor
     sim.add_wall((width, 0), (width, 1), mu=0.0)           # frictionless sides
     sim.add_wall((0, 1), (0, 0), mu=0.0)
-    sim.run(60000)
+    sim.run(100000)
     weight = sim.P.m.sum() * 9.81
     assert sim.kinetic_energy < 1e-12 * weight
     assert abs(-sim.wall_force(0)[1] - weight) / weight < 1e-4

@@ -14,13 +14,19 @@ For a circle of centre ``x_m`` and radius ``R_m`` (area ``A_m = pi R_m^2``):
   for ``d >= R1 + R2`` and ``pi min(R)^2`` for ``d <= |R1 - R2|``.
 * **Coordination** ``C_n = sum of touching contacts (discs and walls) of the discs
   whose centre is inside / number of those discs``.
-* **Stress**, compression positive (soil mechanics)::
+* **Stress**, compression positive (soil mechanics), Love-Weber with clipped
+  branch vectors::
 
-      sigma_ij = -(1 - n) / sum_{p in V} A_p * sum_{p in V} sum_{c of p} (x_c - x_p)_i f_j
+      sigma_ij = (1/A_m) sum_c f_i l_j (|l inside the circle| / |l|)
 
-  (``f`` the contact force on ``p``, ``x_c`` the contact point, ``A_p = pi R_p^2``),
-  symmetrised.  For a disc squeezed by its contacts ``(x_c - x_p) . f < 0``, hence the
-  minus sign.  Bond forces are not included.
+  ``f`` the contact force on disc 1 from disc 2 and ``l = x_1 - x_2`` (for a disc-wall
+  contact: force on the disc, ``l = x_disc - x_contact``); a compressive contact has
+  ``f . l > 0``.  Clipping each branch segment to the circle makes the estimate the
+  boundary traction integral of the contact network, exact in equilibrium (a
+  centroid-in-circle selection carries a particle-count sampling error of several
+  percent for circles of ~10 radii).  Symmetrised; bond forces not included.  The
+  legacy PFC2D particle form ``-(1-n)/sum A_p sum_p sum_c (x_c - x_p) (x) f`` is returned
+  as ``stress_particle``.
 * **Strain rate**: least-squares velocity gradient
   ``alpha = (sum v~ (x) x~)(sum x~ (x) x~)^-1`` over the discs inside
   (``v~ = v - mean v``, ``x~ = x - mean x``); strain rate ``(alpha + alpha^T)/2``
@@ -80,6 +86,24 @@ def _wall_contact_geometry(sim, wc):
     return xc
 
 
+def _inside_fraction(ax, ay, bx, by, cx, cy, R):
+    """Fraction of each segment a->b inside the circle (c, R) (vectorised)."""
+    dx, dy = bx - ax, by - ay
+    fx, fy = ax - cx, ay - cy
+    a = dx * dx + dy * dy
+    b = 2 * (dx * fx + dy * fy)
+    c = fx * fx + fy * fy - R * R
+    disc = b * b - 4 * a * c
+    out = np.zeros(np.shape(ax))
+    ok = (disc > 0) & (a > 0)
+    sq = np.sqrt(np.where(ok, disc, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1 = np.where(ok, (-b - sq) / (2 * a), 0.0)
+        t2 = np.where(ok, (-b + sq) / (2 * a), 0.0)
+    out[ok] = np.clip(np.minimum(t2, 1.0) - np.maximum(t1, 0.0), 0.0, 1.0)[ok]
+    return out
+
+
 def measure(sim, circle: MeasurementCircle) -> dict:
     """Measure porosity, coordination, stress (compression +) and strain rate."""
     P = sim.P
@@ -126,7 +150,22 @@ def measure(sim, circle: MeasurementCircle) -> dict:
         fw = np.stack([wc["fx"][m], wc["fy"][m]], axis=1)
         s += np.einsum("ki,kj->ij", br, fw)
     a_p = np.pi * (P.r[inside] ** 2).sum()
-    stress = -(1.0 - porosity) / a_p * s if a_p > 0 else np.full((2, 2), np.nan)
+    stress_p = -(1.0 - porosity) / a_p * s if a_p > 0 else np.full((2, 2), np.nan)
+    stress_p = 0.5 * (stress_p + stress_p.T)
+
+    # clipped-branch Love-Weber (compression positive)
+    i, j = c["i"], c["j"]
+    frac = _inside_fraction(P.x[j], P.y[j], P.x[i], P.y[i], xm, ym, R)
+    l = np.stack([P.x[i] - P.x[j], P.y[i] - P.y[j]], axis=1)
+    stress = np.einsum("k,ki,kj->ij", frac, fi, l)
+    if len(wc["i"]):
+        wxc = _wall_contact_geometry(sim, wc)
+        k = wc["i"]
+        frac = _inside_fraction(wxc[:, 0], wxc[:, 1], P.x[k], P.y[k], xm, ym, R)
+        l = np.stack([P.x[k], P.y[k]], axis=1) - wxc
+        fw = np.stack([wc["fx"], wc["fy"]], axis=1)
+        stress = stress + np.einsum("k,ki,kj->ij", frac, fw, l)
+    stress = stress / circle.area
     stress = 0.5 * (stress + stress.T)
 
     strain_rate = np.full((2, 2), np.nan)
@@ -139,5 +178,5 @@ def measure(sim, circle: MeasurementCircle) -> dict:
         alpha = A @ np.linalg.inv(B)
         strain_rate = 0.5 * (alpha + alpha.T)
     return {"porosity": float(porosity), "coordination": float(coordination),
-            "stress": stress, "strain_rate": strain_rate, "n_inside": n_in,
+            "stress": stress, "stress_particle": stress_p, "strain_rate": strain_rate, "n_inside": n_in,
             "sign_convention": "stress compression positive; strain rate extension positive"}
