@@ -321,10 +321,25 @@ def benchmark(args) -> dict:
                       "model": "lammps gran/hooke/history parity"},
            "bed_mean_coordination_before": float(zb.mean()), "compile": comp}
     weight = float(start.P.m.sum() * G)
-    res["pjreport_t1"] = run_pjreport(state, 1, warmup, steps)
-    res["pjreport_t2"] = run_pjreport(state, 2, warmup, steps)
-    res["lammps_np1"] = run_lammps(data, width, 1, warmup, steps, work)
-    res["lammps_np2"] = run_lammps(data, width, 2, warmup, steps, work)
+    # interleaved repeats, best of each: the machine may be shared, and neighbouring
+    # measurements see similar background load (recorded as the 1-min load average)
+    best: dict = {}
+    runs: dict = {"pjreport_t1": [], "lammps_np1": [], "pjreport_t2": [], "lammps_np2": []}
+    for rep in range(args.repeat):
+        for key in runs:
+            load0 = os.getloadavg()[0]
+            if key.startswith("pjreport"):
+                r = run_pjreport(state, int(key[-1]), warmup, steps)
+            else:
+                r = run_lammps(data, width, int(key[-1]), warmup, steps, work)
+            r["loadavg_1min_before"] = load0
+            r["loadavg_1min_after"] = os.getloadavg()[0]
+            runs[key].append(r)
+            err.print(f"{key}: {r['particle_steps_per_s']:.4g} particle-steps/s (load {load0:.1f})")
+            if key not in best or r["particle_steps_per_s"] > best[key]["particle_steps_per_s"]:
+                best[key] = r
+    res.update(best)
+    res["all_runs_particle_steps_per_s"] = {k: [r["particle_steps_per_s"] for r in v] for k, v in runs.items()}
     for k in ("lammps_np1", "lammps_np2"):
         L = res[k]
         # sum of f over atoms = wall forces + gravity  ->  wall reaction = fsum + weight
@@ -402,6 +417,7 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", type=int, default=1, help="threads for --scaling")
     ap.add_argument("--workdir", help="keep beds, data files and LAMMPS logs here")
     ap.add_argument("--resettle", action="store_true", help="ignore a cached settled bed")
+    ap.add_argument("--repeat", type=int, default=1, help="interleaved repetitions; best of each is reported")
     ap.add_argument("--json", help="write the results as JSON to this file")
     args = ap.parse_args(argv)
     if args.quick:

@@ -28,7 +28,7 @@ from .state import (B_ACTIVE, B_BETA, B_COH, B_FN, B_FS, B_KN, B_KS, B_M, B_RB,
                     B_TANPHI, B_TEN)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def bond_forces(P, B, BI, BJ, dt):
     """Update all bonds and write their forces into ``P.bfx, P.bfy, P.btq`` (serial)."""
     nb = B.shape[0]

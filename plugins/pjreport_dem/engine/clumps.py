@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .state import C_FX, C_FY, C_I, C_M, C_TH, C_TQ, C_VX, C_VY, C_W, C_X, C_Y
 
@@ -57,9 +57,12 @@ def union_properties(x, y, r, density, resolution=400):
     return area * h * h, xg, yg, jp
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy")
 def clump_pass(P, CL, CPTR, CIDX, prm_dt, gx, gy, alpha, cdisp2, cke):
-    """Integrate all clumps and move their pebbles rigidly (see module docstring)."""
+    """Integrate all clumps and move their pebbles rigidly (see module docstring).
+
+    Serial: the per-clump work is small next to the contact passes, and a parfor
+    would add compile time."""
     ncl = CL.shape[0]
     dt = prm_dt
     px = P.x
@@ -75,7 +78,7 @@ def clump_pass(P, CL, CPTR, CIDX, prm_dt, gx, gy, alpha, cdisp2, cke):
     poy = P.oy
     x0 = P.x0
     y0 = P.y0
-    for c in prange(ncl):  # locals: prange writes via tuple attributes are lost
+    for c in range(ncl):
         xg = CL[c, C_X]
         yg = CL[c, C_Y]
         fx = 0.0

@@ -40,7 +40,7 @@ from numba import njit
 from .state import MODEL_LAMMPS
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def damping_coeff(meff, k, gamma, beta):
     """Viscous coefficient ``c = m_eff*gamma + 2*beta*sqrt(m_eff*k)`` [N s/m per m]."""
     c = meff * gamma
@@ -49,7 +49,7 @@ def damping_coeff(meff, k, gamma, beta):
     return c
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def linear_contact(nx, ny, ov, vrx, vry, wi, wj, ai, aj, hx, hy,
                    kn, ks, mu, cn, ct, dt, model, no_tension):
     """Force of the linear contact law (see module docstring for equations and signs).
@@ -120,7 +120,7 @@ def linear_contact(nx, ny, ov, vrx, vry, wi, wj, ai, aj, hx, hy,
     return fn * nx + fsx, fn * ny + fsy, cross, hx, hy
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def segment_closest(px, py, x0, y0, x1, y1):
     """Closest point of segment (x0,y0)-(x1,y1) to (px,py); returns (cx, cy)."""
     ex = x1 - x0

@@ -9,15 +9,16 @@
   candidates are kept for a gap ``< skin``: ``skin/2 + skin/2``).
 * Every ``reorder_every`` builds the particle arrays are permuted into cell order
   (memory locality); the history is keyed by persistent ids (``pid``), never by slot.
-* History transfer: old contacts with a non-zero shear spring are stored under the
-  key ``min(pid)*NPID + max(pid)`` with the spring oriented from the smaller to the
-  larger pid, sorted, and looked up by binary search for each new pair (disc-wall:
-  key ``pid*n_walls + wall``).  Contacts absent from the new list are dropped.
+* History transfer: old contacts with a non-zero shear spring are grouped by their
+  smaller persistent id (a CSR over pids, O(N), no sort) with the partner pid and the
+  spring oriented from the smaller to the larger pid; each new pair scans the 2-6
+  entries of its smaller pid (disc-wall: grouped by pid, partner = wall index).
+  Contacts absent from the new list are dropped.
 """
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .contact import segment_closest
 from .state import (I_LASTREBUILD, I_NEED, I_NPAIR, I_NREBUILD, I_NWC, I_REORDER_EVERY,
@@ -25,7 +26,7 @@ from .state import (I_LASTREBUILD, I_NEED, I_NPAIR, I_NREBUILD, I_NWC, I_REORDER
                     ST_OK, W_P0X, W_P0Y, W_P1X, W_P1Y, W_REFX, W_REFY)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cell_sort(x, y, r, skin):
     """Counting sort of particles into a square grid.
 
@@ -67,7 +68,7 @@ def cell_sort(x, y, r, skin):
     return cell, start, order, ncx, ncy
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _pair_ok(i, j, x, y, r, body, cut2skin):
     if body[i] >= 0 and body[i] == body[j]:
         return False
@@ -77,11 +78,14 @@ def _pair_ok(i, j, x, y, r, body, cut2skin):
     return dx * dx + dy * dy < rc * rc
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy")
 def _pairs(x, y, r, body, skin, cell, start, order, slot, ncx, ncy, fill, counts, ptr, cj):
-    """Half-stencil pair search: count pairs per row (``fill`` False) or write them."""
+    """Half-stencil pair search: count pairs per row (``fill`` False) or write them.
+
+    Serial on purpose: builds are rare (skin criterion) and a parallel version costs
+    several seconds of first-call compile time."""
     n = x.shape[0]
-    for i in prange(n):
+    for i in range(n):
         c = cell[i]
         cx = c % ncx
         cy = c // ncx
@@ -118,11 +122,11 @@ def _pairs(x, y, r, body, skin, cell, start, order, slot, ncx, ncy, fill, counts
             counts[i] = cnt
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _count_walls(x, y, r, W, skin, counts):
     n = x.shape[0]
     nw = W.shape[0]
-    for i in prange(n):
+    for i in range(n):
         cnt = 0
         for w in range(nw):
             cx, cy = segment_closest(x[i], y[i], W[w, W_P0X], W[w, W_P0Y], W[w, W_P1X], W[w, W_P1Y])
@@ -134,11 +138,11 @@ def _count_walls(x, y, r, W, skin, counts):
         counts[i] = cnt
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _fill_walls(x, y, r, W, skin, ptr, ww):
     n = x.shape[0]
     nw = W.shape[0]
-    for i in prange(n):
+    for i in range(n):
         k = ptr[i]
         for w in range(nw):
             cx, cy = segment_closest(x[i], y[i], W[w, W_P0X], W[w, W_P0Y], W[w, W_P1X], W[w, W_P1Y])
@@ -150,21 +154,22 @@ def _fill_walls(x, y, r, W, skin, ptr, ww):
                 k += 1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _perm_f(a, order, tmp):
     for q in range(order.shape[0]):
         tmp[q] = a[order[q]]
-    a[:] = tmp
+    for q in range(order.shape[0]):
+        a[q] = tmp[q]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _perm_i(a, order):
     tmp = a.copy()
     for q in range(order.shape[0]):
         a[q] = tmp[order[q]]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def permute_particles(P, order):
     """Permute every particle array so that new slot ``q`` holds old particle ``order[q]``."""
     tmp = np.empty(order.shape[0])
@@ -194,64 +199,81 @@ def permute_particles(P, order):
     _perm_i(P.fixed, order)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _old_pair_history(P, C, npid):
-    """Compact (sorted keys, hx, hy) of the current contacts with a non-zero spring."""
+    """Contacts with a non-zero shear spring grouped by their smaller pid (CSR
+    ``head`` over pids): partner pid and spring oriented smaller -> larger pid."""
     n = P.x.shape[0]
     ptr = C.ptr
-    cnt = 0
-    for k in range(ptr[n]):
-        if C.hx[k] != 0.0 or C.hy[k] != 0.0:
-            cnt += 1
-    keys = np.empty(cnt, np.int64)
-    hx = np.empty(cnt)
-    hy = np.empty(cnt)
-    q = 0
+    cj = C.cj
+    chx = C.hx
+    chy = C.hy
+    pid = P.pid
+    head = np.zeros(npid + 1, np.int64)
     for i in range(n):
         for k in range(ptr[i], ptr[i + 1]):
-            if C.hx[k] != 0.0 or C.hy[k] != 0.0:
-                a = P.pid[i]
-                b = P.pid[C.cj[k]]
-                if a < b:
-                    keys[q] = a * npid + b
-                    hx[q] = C.hx[k]
-                    hy[q] = C.hy[k]
-                else:
-                    keys[q] = b * npid + a
-                    hx[q] = -C.hx[k]
-                    hy[q] = -C.hy[k]
-                q += 1
-    srt = np.argsort(keys)
-    return keys[srt], hx[srt], hy[srt]
+            if chx[k] != 0.0 or chy[k] != 0.0:
+                head[min(pid[i], pid[cj[k]]) + 1] += 1
+    for q in range(npid):
+        head[q + 1] += head[q]
+    m = head[npid]
+    partner = np.empty(m, np.int64)
+    hx = np.empty(m)
+    hy = np.empty(m)
+    fill = head.copy()
+    for i in range(n):
+        for k in range(ptr[i], ptr[i + 1]):
+            if chx[k] != 0.0 or chy[k] != 0.0:
+                a = pid[i]
+                b = pid[cj[k]]
+                sgn = 1.0
+                if a > b:
+                    a, b = b, a
+                    sgn = -1.0
+                q = fill[a]
+                fill[a] += 1
+                partner[q] = b
+                hx[q] = sgn * chx[k]
+                hy[q] = sgn * chy[k]
+    return head, partner, hx, hy
 
 
-@njit(cache=True)
-def _old_wall_history(P, WC, nw):
+@njit(cache=True, error_model="numpy")
+def _old_wall_history(P, WC, npid):
+    """Disc-wall contacts with a non-zero spring grouped by pid (CSR over pids)."""
     n = P.x.shape[0]
     ptr = WC.ptr
-    cnt = 0
-    for k in range(ptr[n]):
-        if WC.hx[k] != 0.0 or WC.hy[k] != 0.0:
-            cnt += 1
-    keys = np.empty(cnt, np.int64)
-    hx = np.empty(cnt)
-    hy = np.empty(cnt)
-    q = 0
+    ww = WC.ww
+    whx = WC.hx
+    why = WC.hy
+    pid = P.pid
+    head = np.zeros(npid + 1, np.int64)
     for i in range(n):
         for k in range(ptr[i], ptr[i + 1]):
-            if WC.hx[k] != 0.0 or WC.hy[k] != 0.0:
-                keys[q] = P.pid[i] * nw + WC.ww[k]
-                hx[q] = WC.hx[k]
-                hy[q] = WC.hy[k]
-                q += 1
-    srt = np.argsort(keys)
-    return keys[srt], hx[srt], hy[srt]
+            if whx[k] != 0.0 or why[k] != 0.0:
+                head[pid[i] + 1] += 1
+    for q in range(npid):
+        head[q + 1] += head[q]
+    m = head[npid]
+    partner = np.empty(m, np.int64)
+    hx = np.empty(m)
+    hy = np.empty(m)
+    fill = head.copy()
+    for i in range(n):
+        for k in range(ptr[i], ptr[i + 1]):
+            if whx[k] != 0.0 or why[k] != 0.0:
+                q = fill[pid[i]]
+                fill[pid[i]] += 1
+                partner[q] = ww[k]
+                hx[q] = whx[k]
+                hy[q] = why[k]
+    return head, partner, hx, hy
 
 
-@njit(cache=True)
-def _restore_pairs(P, C, npid, keys, hx, hy):
+@njit(cache=True, error_model="numpy")
+def _restore_pairs(P, C, head, partner, hx, hy):
+    """Zero the new list's per-contact data, then copy springs found by pid pair."""
     n = P.x.shape[0]
-    nk = keys.shape[0]
     pid = P.pid
     cptr = C.ptr
     cj = C.cj
@@ -261,7 +283,7 @@ def _restore_pairs(P, C, npid, keys, hx, hy):
     fcy = C.fcy
     tqi = C.tqi
     tqj = C.tqj
-    for i in prange(n):  # arrays bound to locals: prange writes via tuple attributes are lost
+    for i in range(n):
         for k in range(cptr[i], cptr[i + 1]):
             chx[k] = 0.0
             chy[k] = 0.0
@@ -269,26 +291,22 @@ def _restore_pairs(P, C, npid, keys, hx, hy):
             fcy[k] = 0.0
             tqi[k] = 0.0
             tqj[k] = 0.0
-            if nk == 0:
-                continue
             a = pid[i]
             b = pid[cj[k]]
             sgn = 1.0
-            if a < b:
-                key = a * npid + b
-            else:
-                key = b * npid + a
+            if a > b:
+                a, b = b, a
                 sgn = -1.0
-            q = np.searchsorted(keys, key)
-            if q < nk and keys[q] == key:
-                chx[k] = sgn * hx[q]
-                chy[k] = sgn * hy[q]
+            for q in range(head[a], head[a + 1]):
+                if partner[q] == b:
+                    chx[k] = sgn * hx[q]
+                    chy[k] = sgn * hy[q]
+                    break
 
 
-@njit(cache=True)
-def _restore_walls(P, WC, nw, keys, hx, hy):
+@njit(cache=True, error_model="numpy")
+def _restore_walls(P, WC, head, partner, hx, hy):
     n = P.x.shape[0]
-    nk = keys.shape[0]
     pid = P.pid
     wptr = WC.ptr
     ww = WC.ww
@@ -297,23 +315,22 @@ def _restore_walls(P, WC, nw, keys, hx, hy):
     wfx = WC.fx
     wfy = WC.fy
     wt = WC.touch
-    for i in prange(n):
+    for i in range(n):
         for k in range(wptr[i], wptr[i + 1]):
             whx[k] = 0.0
             why[k] = 0.0
             wfx[k] = 0.0
             wfy[k] = 0.0
             wt[k] = 0
-            if nk == 0:
-                continue
-            key = pid[i] * nw + ww[k]
-            q = np.searchsorted(keys, key)
-            if q < nk and keys[q] == key:
-                whx[k] = hx[q]
-                why[k] = hy[q]
+            a = pid[i]
+            for q in range(head[a], head[a + 1]):
+                if partner[q] == ww[k]:
+                    whx[k] = hx[q]
+                    why[k] = hy[q]
+                    break
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def build_lists(P, C, WC, W, BI, BJ, CPTR, CIDX, prm, ip):
     """Rebuild the Verlet list, the disc-wall candidate list and the clump CSR.
 
@@ -346,8 +363,8 @@ def build_lists(P, C, WC, W, BI, BJ, CPTR, CIDX, prm, ip):
     npid = 1
     if n > 0:
         npid = P.pid.max() + 1
-    pk, phx, phy = _old_pair_history(P, C, npid)
-    wk, whx, why = _old_wall_history(P, WC, max(nw, 1))
+    ph, pp, phx, phy = _old_pair_history(P, C, npid)
+    wh, wp, whx, why = _old_wall_history(P, WC, npid)
 
     # periodic reorder into cell order (locality of the j accesses)
     reorder = ip[I_SINCE_REORDER] >= ip[I_REORDER_EVERY]
@@ -392,7 +409,7 @@ def build_lists(P, C, WC, W, BI, BJ, CPTR, CIDX, prm, ip):
         j = C.cj[k]
         C.tidx[fill[j]] = k
         fill[j] += 1
-    _restore_pairs(P, C, npid, pk, phx, phy)
+    _restore_pairs(P, C, ph, pp, phx, phy)
 
     wptr = WC.ptr
     wptr[0] = 0
@@ -400,7 +417,7 @@ def build_lists(P, C, WC, W, BI, BJ, CPTR, CIDX, prm, ip):
         wptr[i + 1] = wptr[i] + wcounts[i]
     if nw > 0:
         _fill_walls(P.x, P.y, P.r, W, skin, wptr, WC.ww)
-        _restore_walls(P, WC, nw, wk, whx, why)
+        _restore_walls(P, WC, wh, wp, whx, why)
 
     # clump membership CSR
     ncl = CPTR.shape[0] - 1
@@ -418,8 +435,11 @@ def build_lists(P, C, WC, W, BI, BJ, CPTR, CIDX, prm, ip):
                 CIDX[cf[b]] = i
                 cf[b] += 1
 
-    P.x0[:] = P.x
-    P.y0[:] = P.y
+    x0 = P.x0
+    y0 = P.y0
+    for i in range(n):  # explicit loops: slice assignment drags in shape-error string code
+        x0[i] = P.x[i]
+        y0[i] = P.y[i]
     for w in range(nw):
         W[w, W_REFX] = W[w, W_P0X]
         W[w, W_REFY] = W[w, W_P0Y]

@@ -31,7 +31,7 @@ from .state import (W_FX, W_FY, W_GAIN, W_KC, W_KN, W_LENGTH, W_P0X, W_P0Y, W_P1
                     W_VY, WALL_SERVO, WI_LA, WI_LB, WI_MODE, WI_NC)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def wall_frame(W, w):
     """Unit tangent (tx, ty), inward normal (nx, ny) and length of wall ``w``."""
     ex = W[w, W_P1X] - W[w, W_P0X]
@@ -42,7 +42,7 @@ def wall_frame(W, w):
     return tx, ty, -ty, tx, L
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def servo_length(W, WI, w):
     tx, ty, nx, ny, L = wall_frame(W, w)
     a = WI[w, WI_LA]
@@ -52,7 +52,7 @@ def servo_length(W, WI, w):
     return L
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def update_walls(W, WI, WC, n_wc, dt):
     """Reduce disc-wall contact forces onto the walls, run the servos, move the walls.
 
