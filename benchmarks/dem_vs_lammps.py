@@ -217,7 +217,7 @@ def run_lammps(data: Path, width: float, nproc: int, warmup: int, steps: int, wo
         raise SystemExit(f"LAMMPS failed ({proc.returncode}):\n{proc.stderr[-2000:]}\n{text[-2000:]}")
     loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", text)
     lt, _, nst, nat = loops[-1]
-    m = re.search(r"PARITY ke=(\S+) z=(\S+) fsum=(\S+)", text)
+    m = re.search(r"^PARITY ke=(\S+) z=(\S+) fsum=(\S+)", text, re.M)
     dang = re.findall(r"Dangerous builds = (\d+)", text)
     nbuild = re.findall(r"Neighbor list builds = (\d+)", text)
     return {"loop_time_s": float(lt), "steps": int(nst), "atoms": int(nat),
@@ -261,9 +261,10 @@ sim = Simulation(kn=1e6, ks=3e5, mu=0.5, gamma_n=100.0, dt=1e-6, model="lammps")
 sim.add_discs([0.0, 0.0021], [0.0011, 0.0011], [1e-3, 1e-3], 2650.0)
 sim.add_wall((-1.0, 0.0), (1.0, 0.0))
 t1 = time.perf_counter()
+c1 = time.process_time()
 sim.run(10)
 t2 = time.perf_counter()
-print(t1 - t0, t2 - t1)
+print(t1 - t0, t2 - t1, time.process_time() - c1)
 """
 
 
@@ -280,7 +281,10 @@ def compile_time() -> dict:
             if p.returncode != 0:
                 raise SystemExit(p.stderr)
             out.append([float(v) for v in p.stdout.split()])
-    return {"first_call_compile_s": out[0][1], "import_s": out[0][0], "cached_first_call_s": out[1][1]}
+    # wall time and CPU time (the latter is robust to a shared, overloaded machine)
+    return {"first_call_compile_s": out[0][1], "first_call_compile_cpu_s": out[0][2],
+            "import_s": out[0][0], "cached_first_call_s": out[1][1],
+            "loadavg_1min": os.getloadavg()[0]}
 
 
 def parity(a: dict, b: dict, weight_ref: float | None = None) -> dict:
@@ -295,8 +299,10 @@ def benchmark(args) -> dict:
     n, steps, warmup = args.n, args.steps, args.warmup
     work = Path(args.workdir or tempfile.mkdtemp(prefix="dem_bench_"))
     work.mkdir(parents=True, exist_ok=True)
-    comp = compile_time()
-    err.print(f"first-call compile time (empty cache): {comp['first_call_compile_s']:.1f} s")
+    comp = {} if args.skip_compile else compile_time()
+    if comp:
+        err.print(f"first-call compile time (empty cache): {comp['first_call_compile_s']:.1f} s wall, "
+              f"{comp['first_call_compile_cpu_s']:.1f} s CPU; from cache {comp['cached_first_call_s']:.2f} s")
     bed = work / f"bed_{n}.npz"
     meta = work / f"bed_{n}.json"
     if bed.exists() and meta.exists() and not args.resettle:
@@ -335,6 +341,7 @@ def benchmark(args) -> dict:
             r["loadavg_1min_before"] = load0
             r["loadavg_1min_after"] = os.getloadavg()[0]
             runs[key].append(r)
+            (work / "partial.json").write_text(json.dumps(runs, indent=2, default=float))
             err.print(f"{key}: {r['particle_steps_per_s']:.4g} particle-steps/s (load {load0:.1f})")
             if key not in best or r["particle_steps_per_s"] > best[key]["particle_steps_per_s"]:
                 best[key] = r
@@ -417,6 +424,8 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", type=int, default=1, help="threads for --scaling")
     ap.add_argument("--workdir", help="keep beds, data files and LAMMPS logs here")
     ap.add_argument("--resettle", action="store_true", help="ignore a cached settled bed")
+    ap.add_argument("--skip-compile", action="store_true", help="do not measure the cold compile time")
+    ap.add_argument("--compile-only", action="store_true", help="only measure the first-call compile time")
     ap.add_argument("--repeat", type=int, default=1, help="interleaved repetitions; best of each is reported")
     ap.add_argument("--json", help="write the results as JSON to this file")
     args = ap.parse_args(argv)
@@ -425,7 +434,10 @@ def main(argv=None) -> int:
         args.tiles = [1, 4] if args.scaling else args.tiles
         if args.scaling:
             args.steps = 1000
-    res = scaling(args) if args.scaling else benchmark(args)
+    if args.compile_only:
+        res = compile_time()
+    else:
+        res = scaling(args) if args.scaling else benchmark(args)
     text = json.dumps(res, indent=2, default=float)
     print(text)
     if args.json:

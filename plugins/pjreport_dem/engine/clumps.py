@@ -20,6 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
+from .contact import sgn as _sgn
 from .state import C_FX, C_FY, C_I, C_M, C_TH, C_TQ, C_VX, C_VY, C_W, C_X, C_Y
 
 
@@ -100,9 +101,9 @@ def clump_pass(P, CL, CPTR, CIDX, prm_dt, gx, gy, alpha, cdisp2, cke):
         vy = CL[c, C_VY]
         w = CL[c, C_W]
         if alpha > 0.0:
-            fx -= alpha * abs(fx) * np.sign(vx)
-            fy -= alpha * abs(fy) * np.sign(vy)
-            t -= alpha * abs(t) * np.sign(w)
+            fx -= alpha * abs(fx) * _sgn(vx)
+            fy -= alpha * abs(fy) * _sgn(vy)
+            t -= alpha * abs(t) * _sgn(w)
         vx += fx / M * dt
         vy += fy / M * dt
         w += t / Ic * dt

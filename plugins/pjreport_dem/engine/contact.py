@@ -121,6 +121,16 @@ def linear_contact(nx, ny, ov, vrx, vry, wi, wj, ai, aj, hx, hy,
 
 
 @njit(cache=True, error_model="numpy")
+def sgn(v):
+    """Sign of v (0 for 0), as used by local damping."""
+    if v > 0.0:
+        return 1.0
+    if v < 0.0:
+        return -1.0
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy")
 def segment_closest(px, py, x0, y0, x1, y1):
     """Closest point of segment (x0,y0)-(x1,y1) to (px,py); returns (cx, cy)."""
     ex = x1 - x0

@@ -33,6 +33,7 @@ from numba import njit, prange
 from .bonds import bond_forces
 from .clumps import clump_pass
 from .contact import damping_coeff, linear_contact, segment_closest
+from .contact import sgn as _sgn
 from .neighbors import build_lists
 from .state import (I_FAILSTEP, I_MODEL, I_NBLK, I_NOTENSION, I_NPAIR, I_NWC, I_STATUS,
                     I_STEP, I_VALID, P_ALPHA, P_BN, P_BS, P_DT, P_FAILVAL, P_GN, P_GT,
@@ -243,9 +244,9 @@ def particle_pass(P, C, WC, W, prm, model, no_tension, nblk, has_bonds,
                 fx += m * gx
                 fy += m * gy
                 if alpha > 0.0:
-                    fx -= alpha * abs(fx) * np.sign(vx[i])
-                    fy -= alpha * abs(fy) * np.sign(vy[i])
-                    t -= alpha * abs(t) * np.sign(w[i])
+                    fx -= alpha * abs(fx) * _sgn(vx[i])
+                    fy -= alpha * abs(fy) * _sgn(vy[i])
+                    t -= alpha * abs(t) * _sgn(w[i])
                 vx[i] += fx * inv_m[i] * dt
                 vy[i] += fy * inv_m[i] * dt
                 w[i] += t * inv_I[i] * dt

@@ -35,11 +35,19 @@ def cell_sort(x, y, r, skin):
     particle index in each slot.
     """
     n = x.shape[0]
-    xmin = x.min() if n else 0.0
-    xmax = x.max() if n else 0.0
-    ymin = y.min() if n else 0.0
-    ymax = y.max() if n else 0.0
-    rmax = r.max() if n else 1.0
+    # explicit loops instead of ndarray.min/max: fewer overloads to compile
+    xmin = xmax = ymin = ymax = 0.0
+    rmax = 1.0
+    if n:
+        xmin = xmax = x[0]
+        ymin = ymax = y[0]
+        rmax = r[0]
+    for i in range(n):
+        xmin = min(xmin, x[i])
+        xmax = max(xmax, x[i])
+        ymin = min(ymin, y[i])
+        ymax = max(ymax, y[i])
+        rmax = max(rmax, r[i])
     cs = 2.0 * rmax + skin
     ncx = int((xmax - xmin) / cs) + 1
     ncy = int((ymax - ymin) / cs) + 1
@@ -348,21 +356,26 @@ def build_lists(P, C, WC, W, BI, BJ, CPTR, CIDX, prm, ip):
     dummy = np.zeros(1, np.int32)
     _pairs(P.x, P.y, P.r, P.body, skin, cell, start, order, slot, ncx, ncy, False, counts,
            np.zeros(n, np.int64), dummy)
-    npair = counts.sum()
+    npair = 0
+    for i in range(n):
+        npair += counts[i]
     if npair > C.cj.shape[0]:
         ip[I_NEED] = npair
         return ST_NEED_PAIRS
     wcounts = np.zeros(n, np.int64)
     if nw > 0:
         _count_walls(P.x, P.y, P.r, W, skin, wcounts)
-    nwc = wcounts.sum()
+    nwc = 0
+    for i in range(n):
+        nwc += wcounts[i]
     if nwc > WC.ww.shape[0]:
         ip[I_NEED] = nwc
         return ST_NEED_WALLS
 
     npid = 1
     if n > 0:
-        npid = P.pid.max() + 1
+        for i in range(n):
+            npid = max(npid, P.pid[i] + 1)
     ph, pp, phx, phy = _old_pair_history(P, C, npid)
     wh, wp, whx, why = _old_wall_history(P, WC, npid)
 
