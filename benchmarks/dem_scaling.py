@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Time per particle-step of the pjreport DEM engine from 5,000 to 200,000 discs.
 
-A settled 5,000-disc bed is tiled side by side (1, 4, 10, 40 tiles), the seams are
+The settled 20,000-disc benchmark bed is cut to a quarter (5k) or tiled (1, 4, 10:
+20k, 80k, 200k discs); the seams are
 healed for 2,000 damped steps, then the undamped bed (gravity on, LAMMPS-parity
 contact law, same parameters as dem_vs_lammps.py) is timed.  Target: flat within 20 %.
 

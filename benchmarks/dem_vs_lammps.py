@@ -219,11 +219,13 @@ def run_lammps(data: Path, width: float, nproc: int, warmup: int, steps: int, wo
     lt, _, nst, nat = loops[-1]
     m = re.search(r"^PARITY ke=(\S+) z=(\S+) fsum=(\S+)", text, re.M)
     dang = re.findall(r"Dangerous builds = (\d+)", text)
+    cpu_pct = re.findall(r"([0-9.]+)% CPU use with", text)
     nbuild = re.findall(r"Neighbor list builds = (\d+)", text)
     return {"loop_time_s": float(lt), "steps": int(nst), "atoms": int(nat),
             "particle_steps_per_s": int(nat) * int(nst) / float(lt),
             "ke": float(m.group(1)), "mean_coordination": float(m.group(2)), "fsum_y": float(m.group(3)),
             "dangerous_builds": int(dang[-1]) if dang else None,
+            "cpu_use_pct": float(cpu_pct[-1]) if cpu_pct else None,
             "neighbor_builds": int(nbuild[-1]) if nbuild else None, "wall_s": wall}
 
 
@@ -237,14 +239,17 @@ def run_pjreport(state: Path, threads: int, warmup: int, steps: int) -> dict:
         t = pb.add_task(f"pjreport timed ({threads} thread(s))", total=steps)
         chunk = max(1000, steps // 20)
         t0 = time.perf_counter()
+        c0 = time.process_time()
         sim.run(steps, threads=threads, chunk=chunk, progress=lambda d: pb.update(t, completed=d))
         el = time.perf_counter() - t0
+        cpu = time.process_time() - c0
     n = sim.n_particles
     weight = float(sim.P.m.sum() * G)
     wall_y = float(sum(sim.wall_force(w)[1] for w in range(sim.n_walls)))
     floor_y = float(sim.wall_force(0)[1])
     z = sim.coordination_numbers()
-    return {"threads": threads, "time_s": el, "steps": steps, "particles": n,
+    return {"threads": threads, "time_s": el, "cpu_s": cpu, "cpu_use_pct": 100 * cpu / el,
+            "steps": steps, "particles": n,
             "particle_steps_per_s": n * steps / el, "rebuilds": sim.n_rebuilds - rb0,
             "ke": sim.kinetic_energy, "mean_coordination": float(z.mean()),
             "wall_reaction_over_weight": -wall_y / weight, "floor_reaction_over_weight": -floor_y / weight,
@@ -368,47 +373,63 @@ def benchmark(args) -> dict:
 
 
 def scaling(args) -> dict:
-    """Time per particle-step from 5,000 to 200,000 discs: a settled 5,000-disc bed is
-    tiled side by side (k tiles), briefly re-settled, then timed."""
+    """Time per particle-step vs N.  The settled 20,000-disc benchmark bed (settled
+    here if absent) is cut (a quarter: 5,000 discs) or tiled side by side (1, 4, 10
+    copies: 20k, 80k, 200k discs); the seams are healed by 2,000 damped steps, then
+    the undamped bed (gravity on, same physics as the LAMMPS comparison) is timed."""
     work = Path(args.workdir or tempfile.mkdtemp(prefix="dem_scal_"))
     work.mkdir(parents=True, exist_ok=True)
-    tile_n = 5000
-    bed = work / "tile_5000.npz"
-    if bed.exists() and not args.resettle:
+    n0 = 5000 if args.quick else 20000
+    bed = work / f"bed_{n0}.npz"
+    meta = work / f"bed_{n0}.json"
+    if bed.exists() and meta.exists() and not args.resettle:
         tile = Simulation.load(bed)
-        width = json.loads((work / "tile.json").read_text())["width"]
+        width = json.loads(meta.read_text())["width"]
     else:
-        tile, width = settle(tile_n, steps1=args.settle_steps, steps2=args.settle_steps, ncol=50)
+        tile, width = settle(n0, steps1=args.settle_steps, steps2=args.settle_steps)
         tile.save(bed)
-        (work / "tile.json").write_text(json.dumps({"width": width}))
+        meta.write_text(json.dumps({"width": width}))
     P = tile.P
-    out = {"tile_particles": tile_n, "rows": []}
+    out = {"base_bed_particles": n0, "rows": []}
     for k in args.tiles:
         sim = new_sim(0.0, G)
-        xs = np.concatenate([P.x + q * width for q in range(k)])
-        sim.add_discs(xs, np.tile(P.y, k), np.tile(P.r, k), RHO)
-        add_box(sim, k * width)
+        if k < 1:
+            keep = P.x + P.r < k * width
+            sim.add_discs(P.x[keep], P.y[keep], P.r[keep], RHO)
+            add_box(sim, k * width)
+        else:
+            k = int(k)
+            xs = np.concatenate([P.x + q * width for q in range(k)])
+            sim.add_discs(xs, np.tile(P.y, k), np.tile(P.r, k), RHO)
+            add_box(sim, k * width)
         sim.prm[S.P_ALPHA] = 0.7
-        sim.run(2000, threads=args.threads)          # heal the tile seams
+        sim.run(args.heal_steps, threads=args.threads)          # heal cuts and seams
         start_state(sim)
         sim.run(args.warmup, threads=args.threads)
         steps = args.steps
         with progress_bar() as pb:
             t = pb.add_task(f"scaling N={sim.n_particles}", total=steps)
             t0 = time.perf_counter()
+            c0 = time.process_time()
+            load0 = os.getloadavg()[0]
             sim.run(steps, threads=args.threads, chunk=max(100, steps // 10),
                     progress=lambda d: pb.update(t, completed=d))
             el = time.perf_counter() - t0
+            cpu = time.process_time() - c0
         z = sim.coordination_numbers()
-        row = {"particles": sim.n_particles, "steps": steps, "time_s": el,
+        row = {"particles": sim.n_particles, "steps": steps, "time_s": el, "cpu_s": cpu,
                "ns_per_particle_step": el / (sim.n_particles * steps) * 1e9,
+               "cpu_ns_per_particle_step": cpu / (sim.n_particles * steps) * 1e9,
                "particle_steps_per_s": sim.n_particles * steps / el,
-               "mean_coordination": float(z.mean()), "threads": args.threads}
+               "mean_coordination": float(z.mean()), "threads": args.threads,
+               "rebuilds": sim.n_rebuilds, "loadavg_1min_before": load0}
         err.print(row)
         out["rows"].append(row)
-    t = [r["ns_per_particle_step"] for r in out["rows"]]
-    out["max_over_min"] = max(t) / min(t)
-    out["flat_within_20pct"] = out["max_over_min"] <= 1.2
+    for key in ("ns_per_particle_step", "cpu_ns_per_particle_step"):
+        t = [r[key] for r in out["rows"]]
+        out[f"max_over_min_{key}"] = max(t) / min(t)
+    out["flat_within_20pct_wall"] = out["max_over_min_ns_per_particle_step"] <= 1.2
+    out["flat_within_20pct_cpu"] = out["max_over_min_cpu_ns_per_particle_step"] <= 1.2
     return out
 
 
@@ -420,7 +441,9 @@ def main(argv=None) -> int:
     ap.add_argument("--settle-steps", type=int, default=25000, help="steps per settling stage")
     ap.add_argument("--quick", action="store_true", help="small run: 5000 discs, 5000 steps")
     ap.add_argument("--scaling", action="store_true", help="time per particle-step vs N (5k..200k)")
-    ap.add_argument("--tiles", type=int, nargs="+", default=[1, 4, 10, 40])
+    ap.add_argument("--tiles", type=float, nargs="+", default=[0.25, 1, 4, 10],
+                    help="--scaling: fractions/multiples of the 20k bed (default 0.25 1 4 10)")
+    ap.add_argument("--heal-steps", type=int, default=2000, help="--scaling: damped steps before timing")
     ap.add_argument("--threads", type=int, default=1, help="threads for --scaling")
     ap.add_argument("--workdir", help="keep beds, data files and LAMMPS logs here")
     ap.add_argument("--resettle", action="store_true", help="ignore a cached settled bed")
@@ -431,9 +454,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.quick:
         args.n, args.steps, args.settle_steps = 5000, 5000, 15000
-        args.tiles = [1, 4] if args.scaling else args.tiles
         if args.scaling:
-            args.steps = 1000
+            args.tiles, args.steps = [0.25, 1, 4], 1000
     if args.compile_only:
         res = compile_time()
     else:
