@@ -131,10 +131,12 @@ def _pairs(x, y, r, body, skin, cell, start, order, slot, ncx, ncy, fill, counts
 
 
 @njit(cache=True, error_model="numpy")
-def _count_walls(x, y, r, W, skin, counts):
+def _walls(x, y, r, W, skin, fill, counts, ptr, ww):
+    """Disc-wall candidates (gap < skin): count per particle, or write them."""
     n = x.shape[0]
     nw = W.shape[0]
     for i in range(n):
+        k = ptr[i]
         cnt = 0
         for w in range(nw):
             cx, cy = segment_closest(x[i], y[i], W[w, W_P0X], W[w, W_P0Y], W[w, W_P1X], W[w, W_P1Y])
@@ -142,24 +144,13 @@ def _count_walls(x, y, r, W, skin, counts):
             dy = y[i] - cy
             rc = r[i] + skin
             if dx * dx + dy * dy < rc * rc:
-                cnt += 1
-        counts[i] = cnt
-
-
-@njit(cache=True, error_model="numpy")
-def _fill_walls(x, y, r, W, skin, ptr, ww):
-    n = x.shape[0]
-    nw = W.shape[0]
-    for i in range(n):
-        k = ptr[i]
-        for w in range(nw):
-            cx, cy = segment_closest(x[i], y[i], W[w, W_P0X], W[w, W_P0Y], W[w, W_P1X], W[w, W_P1Y])
-            dx = x[i] - cx
-            dy = y[i] - cy
-            rc = r[i] + skin
-            if dx * dx + dy * dy < rc * rc:
-                ww[k] = w
-                k += 1
+                if fill:
+                    ww[k] = w
+                    k += 1
+                else:
+                    cnt += 1
+        if not fill:
+            counts[i] = cnt
 
 
 @njit(cache=True, error_model="numpy")
@@ -208,133 +199,94 @@ def permute_particles(P, order):
 
 
 @njit(cache=True, error_model="numpy")
-def _old_pair_history(P, C, npid):
-    """Contacts with a non-zero shear spring grouped by their smaller pid (CSR
-    ``head`` over pids): partner pid and spring oriented smaller -> larger pid."""
+def _old_history(P, C, WC, npid):
+    """Current contacts with a non-zero shear spring, grouped by pid (CSR over pids).
+
+    Disc-disc: grouped by the smaller pid, partner = larger pid, spring oriented
+    smaller -> larger.  Disc-wall: grouped by pid, partner = wall index.
+    Returns (head, partner, hx, hy) for pairs, then the same for walls.
+    """
     n = P.x.shape[0]
-    ptr = C.ptr
-    cj = C.cj
-    chx = C.hx
-    chy = C.hy
     pid = P.pid
-    head = np.zeros(npid + 1, np.int64)
+    ph = np.zeros(npid + 1, np.int64)
+    wh = np.zeros(npid + 1, np.int64)
     for i in range(n):
-        for k in range(ptr[i], ptr[i + 1]):
-            if chx[k] != 0.0 or chy[k] != 0.0:
-                head[min(pid[i], pid[cj[k]]) + 1] += 1
+        for k in range(C.ptr[i], C.ptr[i + 1]):
+            if C.hx[k] != 0.0 or C.hy[k] != 0.0:
+                ph[min(pid[i], pid[C.cj[k]]) + 1] += 1
+        for k in range(WC.ptr[i], WC.ptr[i + 1]):
+            if WC.hx[k] != 0.0 or WC.hy[k] != 0.0:
+                wh[pid[i] + 1] += 1
     for q in range(npid):
-        head[q + 1] += head[q]
-    m = head[npid]
-    partner = np.empty(m, np.int64)
-    hx = np.empty(m)
-    hy = np.empty(m)
-    fill = head.copy()
+        ph[q + 1] += ph[q]
+        wh[q + 1] += wh[q]
+    pp = np.empty(ph[npid], np.int64)
+    phx = np.empty(ph[npid])
+    phy = np.empty(ph[npid])
+    wp = np.empty(wh[npid], np.int64)
+    whx = np.empty(wh[npid])
+    why = np.empty(wh[npid])
+    pf = ph.copy()
+    wf = wh.copy()
     for i in range(n):
-        for k in range(ptr[i], ptr[i + 1]):
-            if chx[k] != 0.0 or chy[k] != 0.0:
+        for k in range(C.ptr[i], C.ptr[i + 1]):
+            if C.hx[k] != 0.0 or C.hy[k] != 0.0:
                 a = pid[i]
-                b = pid[cj[k]]
+                b = pid[C.cj[k]]
                 sgn = 1.0
                 if a > b:
                     a, b = b, a
                     sgn = -1.0
-                q = fill[a]
-                fill[a] += 1
-                partner[q] = b
-                hx[q] = sgn * chx[k]
-                hy[q] = sgn * chy[k]
-    return head, partner, hx, hy
+                q = pf[a]
+                pf[a] += 1
+                pp[q] = b
+                phx[q] = sgn * C.hx[k]
+                phy[q] = sgn * C.hy[k]
+        for k in range(WC.ptr[i], WC.ptr[i + 1]):
+            if WC.hx[k] != 0.0 or WC.hy[k] != 0.0:
+                q = wf[pid[i]]
+                wf[pid[i]] += 1
+                wp[q] = WC.ww[k]
+                whx[q] = WC.hx[k]
+                why[q] = WC.hy[k]
+    return ph, pp, phx, phy, wh, wp, whx, why
 
 
 @njit(cache=True, error_model="numpy")
-def _old_wall_history(P, WC, npid):
-    """Disc-wall contacts with a non-zero spring grouped by pid (CSR over pids)."""
-    n = P.x.shape[0]
-    ptr = WC.ptr
-    ww = WC.ww
-    whx = WC.hx
-    why = WC.hy
-    pid = P.pid
-    head = np.zeros(npid + 1, np.int64)
-    for i in range(n):
-        for k in range(ptr[i], ptr[i + 1]):
-            if whx[k] != 0.0 or why[k] != 0.0:
-                head[pid[i] + 1] += 1
-    for q in range(npid):
-        head[q + 1] += head[q]
-    m = head[npid]
-    partner = np.empty(m, np.int64)
-    hx = np.empty(m)
-    hy = np.empty(m)
-    fill = head.copy()
-    for i in range(n):
-        for k in range(ptr[i], ptr[i + 1]):
-            if whx[k] != 0.0 or why[k] != 0.0:
-                q = fill[pid[i]]
-                fill[pid[i]] += 1
-                partner[q] = ww[k]
-                hx[q] = whx[k]
-                hy[q] = why[k]
-    return head, partner, hx, hy
-
-
-@njit(cache=True, error_model="numpy")
-def _restore_pairs(P, C, head, partner, hx, hy):
-    """Zero the new list's per-contact data, then copy springs found by pid pair."""
+def _restore(P, C, WC, ph, pp, phx, phy, wh, wp, whx, why):
+    """Zero the new lists' per-contact data, then copy the springs found by pid."""
     n = P.x.shape[0]
     pid = P.pid
-    cptr = C.ptr
-    cj = C.cj
-    chx = C.hx
-    chy = C.hy
-    fcx = C.fcx
-    fcy = C.fcy
-    tqi = C.tqi
-    tqj = C.tqj
     for i in range(n):
-        for k in range(cptr[i], cptr[i + 1]):
-            chx[k] = 0.0
-            chy[k] = 0.0
-            fcx[k] = 0.0
-            fcy[k] = 0.0
-            tqi[k] = 0.0
-            tqj[k] = 0.0
+        for k in range(C.ptr[i], C.ptr[i + 1]):
+            C.hx[k] = 0.0
+            C.hy[k] = 0.0
+            C.fcx[k] = 0.0
+            C.fcy[k] = 0.0
+            C.tqi[k] = 0.0
+            C.tqj[k] = 0.0
             a = pid[i]
-            b = pid[cj[k]]
+            b = pid[C.cj[k]]
             sgn = 1.0
             if a > b:
                 a, b = b, a
                 sgn = -1.0
-            for q in range(head[a], head[a + 1]):
-                if partner[q] == b:
-                    chx[k] = sgn * hx[q]
-                    chy[k] = sgn * hy[q]
+            for q in range(ph[a], ph[a + 1]):
+                if pp[q] == b:
+                    C.hx[k] = sgn * phx[q]
+                    C.hy[k] = sgn * phy[q]
                     break
-
-
-@njit(cache=True, error_model="numpy")
-def _restore_walls(P, WC, head, partner, hx, hy):
-    n = P.x.shape[0]
-    pid = P.pid
-    wptr = WC.ptr
-    ww = WC.ww
-    whx = WC.hx
-    why = WC.hy
-    wfx = WC.fx
-    wfy = WC.fy
-    wt = WC.touch
-    for i in range(n):
-        for k in range(wptr[i], wptr[i + 1]):
-            whx[k] = 0.0
-            why[k] = 0.0
-            wfx[k] = 0.0
-            wfy[k] = 0.0
-            wt[k] = 0
+        for k in range(WC.ptr[i], WC.ptr[i + 1]):
+            WC.hx[k] = 0.0
+            WC.hy[k] = 0.0
+            WC.fx[k] = 0.0
+            WC.fy[k] = 0.0
+            WC.touch[k] = 0
             a = pid[i]
-            for q in range(head[a], head[a + 1]):
-                if partner[q] == ww[k]:
-                    whx[k] = hx[q]
-                    why[k] = hy[q]
+            for q in range(wh[a], wh[a + 1]):
+                if wp[q] == WC.ww[k]:
+                    WC.hx[k] = whx[q]
+                    WC.hy[k] = why[q]
                     break
 
 
@@ -364,7 +316,7 @@ def build_lists(P, C, WC, W, BI, BJ, CPTR, CIDX, prm, ip):
         return ST_NEED_PAIRS
     wcounts = np.zeros(n, np.int64)
     if nw > 0:
-        _count_walls(P.x, P.y, P.r, W, skin, wcounts)
+        _walls(P.x, P.y, P.r, W, skin, False, wcounts, wcounts, WC.ww)
     nwc = 0
     for i in range(n):
         nwc += wcounts[i]
@@ -376,8 +328,7 @@ def build_lists(P, C, WC, W, BI, BJ, CPTR, CIDX, prm, ip):
     if n > 0:
         for i in range(n):
             npid = max(npid, P.pid[i] + 1)
-    ph, pp, phx, phy = _old_pair_history(P, C, npid)
-    wh, wp, whx, why = _old_wall_history(P, WC, npid)
+    ph, pp, phx, phy, wh, wp, whx, why = _old_history(P, C, WC, npid)
 
     # periodic reorder into cell order (locality of the j accesses)
     reorder = ip[I_SINCE_REORDER] >= ip[I_REORDER_EVERY]
@@ -422,15 +373,14 @@ def build_lists(P, C, WC, W, BI, BJ, CPTR, CIDX, prm, ip):
         j = C.cj[k]
         C.tidx[fill[j]] = k
         fill[j] += 1
-    _restore_pairs(P, C, ph, pp, phx, phy)
 
     wptr = WC.ptr
     wptr[0] = 0
     for i in range(n):
         wptr[i + 1] = wptr[i] + wcounts[i]
     if nw > 0:
-        _fill_walls(P.x, P.y, P.r, W, skin, wptr, WC.ww)
-        _restore_walls(P, WC, wh, wp, whx, why)
+        _walls(P.x, P.y, P.r, W, skin, True, wcounts, wptr, WC.ww)
+    _restore(P, C, WC, ph, pp, phx, phy, wh, wp, whx, why)
 
     # clump membership CSR
     ncl = CPTR.shape[0] - 1
