@@ -1,0 +1,93 @@
+"""Work-arounds for engine features the public :class:`Simulation` API lacks.
+
+The calibration lab needs to change radii in place (radius expansion), change the
+contact microparameters between stages (the paper uses kn = ks = 1e8 N/m, mu = 1 for
+consolidation and 2e8 N/m, mu = 2 for loading) and switch a wall between fixed,
+velocity and servo control.  The engine (``pjreport_dem.engine``, owned by the DEM
+core) exposes none of these, so they are written here against its state arrays, in
+this one module, and listed as engine change requests in ``docs/calibration.md``.
+Every function invalidates the Verlet list where the geometry changes.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from pjreport_dem.engine import state as S
+
+
+def scale_radii(sim, factor: float) -> None:
+    """Multiply every radius by ``factor`` keeping the density: ``m ~ r^2``, ``I ~ r^4``.
+
+    Clump pebbles scale about their clump centroid (offsets ``ox, oy`` scale too) and
+    the clump mass and inertia follow.  Forces the neighbour list to be rebuilt, since
+    grown discs may reach partners outside the old Verlet cut-off.
+    """
+    P = sim.P
+    f2 = factor * factor
+    P.r[:] *= factor
+    P.m[:] *= f2
+    P.inv_m[:] /= f2
+    P.I[:] *= f2 * f2
+    free = P.inv_I > 0
+    P.inv_I[free] /= f2 * f2
+    if sim.CL.shape[0]:
+        peb = P.body >= 0
+        P.ox[peb] *= factor
+        P.oy[peb] *= factor
+        cl = sim.CL
+        cl[:, S.C_M] *= f2
+        cl[:, S.C_I] *= f2 * f2
+        # pebble positions follow the scaled offsets
+        b = P.body[peb]
+        th = cl[b, S.C_TH]
+        c, s = np.cos(th), np.sin(th)
+        P.x[peb] = cl[b, S.C_X] + c * P.ox[peb] - s * P.oy[peb]
+        P.y[peb] = cl[b, S.C_Y] + s * P.ox[peb] + c * P.oy[peb]
+    sim.ip[S.I_VALID] = 0
+
+
+def set_contact_properties(sim, kn: float, ks: float, mu: float, walls_mu: float | None = 0.0) -> None:
+    """Set disc-disc ``kn, ks, mu`` and the wall stiffnesses (smooth walls: ``mu_wall``).
+
+    The linear model recomputes ``F_n = kn * overlap`` every step, so a stiffness change
+    takes effect at once; shear springs keep their elongation.
+    """
+    p = sim.prm
+    p[S.P_KN], p[S.P_KS], p[S.P_MU] = kn, ks, mu
+    sim.W[:, S.W_KN] = kn
+    sim.W[:, S.W_KS] = ks
+    if walls_mu is not None:
+        sim.W[:, S.W_MU] = walls_mu
+
+
+def set_wall_velocity(sim, w: int, vx: float, vy: float) -> None:
+    """Make wall ``w`` velocity-controlled with velocity ``(vx, vy)`` [m/s]."""
+    sim.WI[w, S.WI_MODE] = S.WALL_VELOCITY
+    sim.W[w, S.W_VX], sim.W[w, S.W_VY] = vx, vy
+
+
+def set_wall_servo(sim, w: int, target_stress: float, vmax: float, gain: float = 0.8) -> None:
+    """Make wall ``w`` servo-controlled to ``target_stress`` [Pa, compression +]."""
+    sim.WI[w, S.WI_MODE] = S.WALL_SERVO
+    sim.W[w, S.W_TARGET], sim.W[w, S.W_VMAX], sim.W[w, S.W_GAIN] = target_stress, vmax, gain
+    sim.W[w, S.W_VX] = sim.W[w, S.W_VY] = 0.0
+
+
+def freeze_wall(sim, w: int) -> None:
+    set_wall_velocity(sim, w, 0.0, 0.0)
+
+
+def unbalanced_force_ratio(sim) -> float:
+    """Mean |net force| over particles / mean |contact force| (gravity-free runs).
+
+    ``P.fx, P.fy`` hold the contact (and wall) force sum of the last step, i.e. the
+    out-of-balance force when there is no body force.  0 means static equilibrium.
+    Returns ``inf`` when there are no contacts.
+    """
+    P = sim.P
+    c = sim.contacts()
+    if len(c["fx"]) == 0:
+        return float("inf")
+    mean_contact = float(np.hypot(c["fx"], c["fy"]).mean())
+    mean_net = float(np.hypot(P.fx, P.fy).mean())
+    return mean_net / mean_contact if mean_contact > 0 else float("inf")
