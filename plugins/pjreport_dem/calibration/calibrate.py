@@ -1,0 +1,405 @@
+"""Automatic calibration of the loading microparameters against Table 4 (issue 7).
+
+Method (few simulations: a sequential response surface in log space)
+--------------------------------------------------------------------
+1. One specimen (radius expansion, :mod:`.specimen`), consolidated once per
+   confining stress with the consolidation microparameters (paper: 1e8 N/m, mu = 1);
+   every candidate reuses these states (common random numbers: the responses differ
+   only by the microparameters, not by the packing).
+2. A candidate ``p = (kn, mu[, ks/kn])`` costs one biaxial test per ``sigma_3``
+   (:func:`.biaxial.run_biaxial`, switch to ``p``, re-consolidate, shear until the
+   deviator has fallen ``stop_after_peak_drop`` below its peak), giving
+   ``E50_i`` and the Mohr-Coulomb ``phi`` over all ``sigma_3``.
+3. Design: the start point (the paper's ``2e8 N/m, mu = 2``) and one point per
+   parameter at ``exp(-design_step)`` times it (a one-sided star).
+4. Surrogate, least squares over all points evaluated so far::
+
+       ln E50_i = a_i + sum_j b_ij ln p_j        (one model per sigma_3)
+       phi      = c   + sum_j d_j  ln p_j
+
+   (linear-contact DEM: the modulus scales about linearly with ``kn``, so the log-log
+   model is close to exact in ``kn``.)
+5. Minimise ``J = mean_i ((E50_i - T_i)/(tol_E T_i))^2 + ((phi - T_phi)/tol_phi)^2``
+   on the surrogate within the bounds (``scipy.optimize.minimize``, L-BFGS-B), test
+   the optimum, add it to the design, refit; stop when the goals hold (every
+   ``|E50 error| <= tol_E``, ``|phi error| <= tol_phi``) or after ``max_iterations``.
+6. The best *tested* point is the result; optionally its tests are re-run to the
+   full axial strain for the report curves.
+
+The path (every tested point with its responses and the surrogate's prediction) is
+returned.  ``run_calibration(config) -> dict`` gives the JSON contract of
+``pjreport calibrate --json`` (see docs/calibration.md).
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, replace
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import minimize
+
+from .biaxial import BiaxialSpec, Microparameters, consolidate, mohr_coulomb_fit, run_biaxial
+from .config import CalibrationConfig
+from .porosity import porosity_from_relative_density, tolerance_band
+from .psd import PSD, fractions_from_counts, PAPER_TABLE2_COUNTS
+from .specimen import SpecimenSpec, generate_specimen
+
+JSON_FORMAT = "pjreport-calibration-1"
+
+
+# ---------------------------------------------------------------- progress
+class Progress:
+    """One-line progress with ETA on stderr (``enabled=False`` silences it)."""
+
+    def __init__(self, total: int, label: str = "calibrate", enabled: bool = True, stream=None):
+        self.total, self.done, self.label = total, 0, label
+        self.t0 = time.perf_counter()
+        self.enabled = enabled
+        self.stream = stream or sys.stderr
+
+    def add_total(self, n: int) -> None:
+        self.total += n
+
+    def step(self, what: str, n: int = 1) -> None:
+        self.done += n
+        if not self.enabled:
+            return
+        el = time.perf_counter() - self.t0
+        eta = el / self.done * (self.total - self.done) if self.done else float("nan")
+        width = 24
+        fill = int(width * self.done / max(self.total, 1))
+        self.stream.write(f"[{self.label}] [{'#' * fill}{'.' * (width - fill)}] {self.done}/{self.total} "
+                          f"{what}; elapsed {el:5.0f} s, ETA {eta:5.0f} s\n")
+        self.stream.flush()
+
+
+# ---------------------------------------------------------------- config -> specs
+def eq45_target(cfg: CalibrationConfig) -> float:
+    """Eq. 4-5 target porosity, rounded to 3 decimals as the paper does (0.1483 -> 0.148,
+    whose +/- 5 % band is the paper's 0.141-0.155)."""
+    por = cfg.porosity
+    return round(porosity_from_relative_density(por.n_max, por.n_min, por.relative_density), 3)
+
+
+def specimen_spec(cfg: CalibrationConfig) -> SpecimenSpec:
+    por = cfg.porosity
+    target = eq45_target(cfg)
+    sp = cfg.specimen
+    return SpecimenSpec(
+        width=sp.width_m, height=sp.height_m, design_porosity=por.specimen,
+        target_porosity=por.specimen, porosity_band=tolerance_band(target, por.tolerance),
+        psd=PSD(tuple(cfg.psd.area_fractions), tuple(d / 1e3 for d in cfg.psd.diameter_edges_mm)),
+        density=sp.density_kg_per_m3, kn=cfg.consolidation.kn_N_per_m, ks=cfg.consolidation.ks_N_per_m,
+        mu_generation=sp.mu_generation, local_damping=sp.local_damping,
+        circle_radius=sp.circle_radius_m, clump_fraction=sp.clump_fraction, seed=cfg.seed)
+
+
+def biaxial_spec(cfg: CalibrationConfig, sigma3: float, loading: Microparameters, full: bool) -> BiaxialSpec:
+    t = cfg.test
+    c = cfg.consolidation
+    return BiaxialSpec(
+        sigma3=sigma3, consolidation=Microparameters(c.kn_N_per_m, c.ks_N_per_m, c.mu),
+        loading=loading, stress_tolerance=t.stress_tolerance,
+        axial_strain_rate=t.axial_strain_rate_per_s, max_axial_strain=t.max_axial_strain,
+        pattern=t.pattern, ramp_steps=t.ramp_steps,
+        stop_after_peak_drop=None if full else t.stop_after_peak_drop)
+
+
+def params_to_micro(cfg: CalibrationConfig, p: dict) -> Microparameters:
+    ratio = p.get("ks_ratio", cfg.fit.ks_ratio)
+    return Microparameters(kn=p["kn"], ks=ratio * p["kn"], mu=p["mu"])
+
+
+# ---------------------------------------------------------------- one biaxial test
+def _downsample(a, n=200):
+    a = np.asarray(a)
+    idx = np.unique(np.linspace(0, len(a) - 1, min(n, len(a))).astype(int))
+    return a[idx]
+
+
+def biaxial_job(state_path: str, spec: BiaxialSpec, circle, density: float) -> dict:
+    """Run one biaxial test from a consolidated state file (picklable, for workers)."""
+    from pjreport_dem.engine import Simulation
+
+    sim = Simulation.load(state_path)
+    r = run_biaxial(sim, spec, circle, density=density, consolidated=True)
+    out = r.summary()
+    out.update(sigma3=r.sigma3, e50=r.e50, q_peak=r.q_peak, sigma1_peak=r.sigma1_peak,
+               sigma3_at_peak=r.sigma3_at_peak,
+               curve={"axial_strain": _downsample(r.axial_strain).tolist(),
+                      "deviator_kPa": (_downsample(r.deviator) / 1e3).tolist(),
+                      "volumetric_strain": _downsample(r.volumetric_strain).tolist()})
+    return out
+
+
+class Lab:
+    """Specimen + consolidated states + a worker pool; evaluates candidates."""
+
+    def __init__(self, cfg: CalibrationConfig, workdir: str | None = None, progress: Progress | None = None):
+        self.cfg = cfg
+        self.sigma3 = [s * 1e3 for s in cfg.targets.sigma3_kPa]
+        self.targets = [e * 1e6 for e in cfg.targets.e50_MPa]
+        self.workdir = Path(workdir or tempfile.mkdtemp(prefix="pjreport-calib-"))
+        self.workdir.mkdir(parents=True, exist_ok=True)
+        self.progress = progress or Progress(0, enabled=False)
+        self.simulations = 0
+        self.seconds_per_test: list[float] = []
+        self.pool = None
+        if cfg.fit.workers > 1:
+            self.pool = ProcessPoolExecutor(cfg.fit.workers, mp_context=get_context("spawn"))
+
+    def close(self):
+        if self.pool is not None:
+            self.pool.shutdown()
+
+    def prepare(self) -> dict:
+        """Generate the specimen and consolidate it at every ``sigma_3``."""
+        spec = specimen_spec(self.cfg)
+        self.spec = spec
+        sp = generate_specimen(spec)
+        self.specimen = sp
+        base = self.workdir / "specimen.npz"
+        sp.sim.save(base)
+        self.progress.step(f"specimen: {sp.n_discs} discs + {sp.n_clumps} clumps, n = {sp.porosity:.4f}")
+        from pjreport_dem.engine import Simulation
+
+        self.states, self.consolidation = [], []
+        c = self.cfg.consolidation
+        for s3 in self.sigma3:
+            sim = Simulation.load(base)
+            bspec = biaxial_spec(self.cfg, s3, params_to_micro(self.cfg, {"kn": c.kn_N_per_m, "mu": c.mu}), False)
+            out = consolidate(sim, bspec, bspec.consolidation, spec.circle)
+            path = self.workdir / f"consolidated_{s3 / 1e3:g}kPa.npz"
+            sim.save(path)
+            self.states.append(str(path))
+            self.consolidation.append({"sigma3_kPa": s3 / 1e3, **_jsonable(out)})
+            self.progress.step(f"consolidated at {s3 / 1e3:g} kPa (error {out['max_wall_stress_error']:.2e})")
+        return {"generation": sp, "consolidation": self.consolidation}
+
+    def evaluate(self, p: dict, full: bool = False) -> dict:
+        """Run the biaxial tests of candidate ``p`` at every ``sigma_3``."""
+        micro = params_to_micro(self.cfg, p)
+        jobs = [(path, biaxial_spec(self.cfg, s3, micro, full), self.spec.circle, self.spec.density)
+                for path, s3 in zip(self.states, self.sigma3)]
+        if self.pool is not None:
+            futures = [self.pool.submit(biaxial_job, *j) for j in jobs]
+            results = []
+            for f in futures:
+                results.append(f.result())
+                self.progress.step(f"kn = {micro.kn:.3g}, mu = {micro.mu:.3g}: {results[-1]['sigma3_kPa']:g} kPa")
+        else:
+            results = []
+            for j in jobs:
+                results.append(biaxial_job(*j))
+                self.progress.step(f"kn = {micro.kn:.3g}, mu = {micro.mu:.3g}: {results[-1]['sigma3_kPa']:g} kPa")
+        self.simulations += len(results)
+        self.seconds_per_test += [r["seconds"] for r in results]
+        return self.score(p, micro, results)
+
+    def score(self, p: dict, micro: Microparameters, results: list) -> dict:
+        t = self.cfg.targets
+        fit = mohr_coulomb_fit([r["sigma3_at_peak"] for r in results],
+                               [r["sigma1_peak"] for r in results], t.cohesionless)
+        e_err = [(r["e50"] - T) / T for r, T in zip(results, self.targets)]
+        phi_err = fit["phi_deg"] - t.friction_angle_deg
+        J = float(np.mean([(e / t.e50_tolerance) ** 2 for e in e_err]) + (phi_err / t.friction_tolerance_deg) ** 2)
+        goal = all(abs(e) <= t.e50_tolerance for e in e_err) and abs(phi_err) <= t.friction_tolerance_deg
+        return {"params": dict(p), "micro": asdict(micro), "results": results, "phi_deg": fit["phi_deg"],
+                "cohesion_kPa": fit["cohesion"] / 1e3, "e50_errors": e_err, "phi_error_deg": phi_err,
+                "objective": J, "goal_met": goal}
+
+
+# ---------------------------------------------------------------- response surface
+class ResponseSurface:
+    """Linear least squares in ``ln p`` for ``ln E50_i`` and ``phi`` (module docstring)."""
+
+    def __init__(self, names: list[str]):
+        self.names = names
+
+    def features(self, p: dict) -> np.ndarray:
+        return np.array([1.0] + [math.log(p[k]) for k in self.names])
+
+    def fit(self, points: list[dict]) -> None:
+        X = np.array([self.features(pt["params"]) for pt in points])
+        Ye = np.array([[math.log(r["e50"]) for r in pt["results"]] for pt in points])
+        yphi = np.array([pt["phi_deg"] for pt in points])
+        self.coef_e = np.linalg.lstsq(X, Ye, rcond=None)[0]
+        self.coef_phi = np.linalg.lstsq(X, yphi, rcond=None)[0]
+
+    def predict(self, p: dict) -> tuple[np.ndarray, float]:
+        f = self.features(p)
+        return np.exp(f @ self.coef_e), float(f @ self.coef_phi)
+
+
+def _objective(e50, phi, targets, cfg: CalibrationConfig) -> float:
+    t = cfg.targets
+    e = (np.asarray(e50) - targets) / targets / t.e50_tolerance
+    return float(np.mean(e * e) + ((phi - t.friction_angle_deg) / t.friction_tolerance_deg) ** 2)
+
+
+def _bounds(cfg: CalibrationConfig, names):
+    b = {"kn": cfg.fit.kn_bounds_N_per_m, "mu": cfg.fit.mu_bounds, "ks_ratio": cfg.fit.ks_ratio_bounds}
+    return [(math.log(b[k][0]), math.log(b[k][1])) for k in names]
+
+
+def optimise_surface(rs: ResponseSurface, cfg: CalibrationConfig, targets, start: dict, fixed: dict) -> dict:
+    names = rs.names
+    bounds = _bounds(cfg, names)
+
+    def J(z):
+        p = dict(fixed, **{k: math.exp(v) for k, v in zip(names, z)})
+        e, phi = rs.predict(p)
+        return _objective(e, phi, targets, cfg)
+
+    z0 = np.array([math.log(start[k]) for k in names])
+    res = minimize(J, z0, method="L-BFGS-B", bounds=bounds)
+    return dict(fixed, **{k: float(math.exp(v)) for k, v in zip(names, res.x)})
+
+
+def calibrate(cfg: CalibrationConfig, workdir: str | None = None, verbose: bool = True) -> dict:
+    """Run the whole calibration (see module docstring); returns the raw record."""
+    t0 = time.perf_counter()
+    names = list(cfg.fit.parameters)
+    n_s3 = len(cfg.targets.sigma3_kPa)
+    prog = Progress(1 + n_s3 + n_s3 * (1 + len(names) + cfg.fit.max_iterations), enabled=verbose)
+    lab = Lab(cfg, workdir, prog)
+    try:
+        prep = lab.prepare()
+        # ks/kn: the fit section's value when given, else the loading section's ratio
+        ratio0 = (cfg.fit.ks_ratio if "ks_ratio" in cfg.fit.model_fields_set
+                  else cfg.loading.ks_N_per_m / cfg.loading.kn_N_per_m)
+        start = {"kn": cfg.loading.kn_N_per_m, "mu": cfg.loading.mu, "ks_ratio": ratio0}
+        fixed = {k: v for k, v in start.items() if k not in names}
+        design = [dict(start)]
+        for k in names:
+            p = dict(start)
+            p[k] = start[k] * math.exp(-cfg.fit.design_step)
+            design.append(p)
+        path = []
+        for p in design:
+            pt = lab.evaluate(p)
+            pt["stage"] = "design"
+            path.append(pt)
+        targets = np.array(lab.targets)
+        rs = ResponseSurface(names)
+        for it in range(cfg.fit.max_iterations):
+            if any(pt["goal_met"] for pt in path):
+                break
+            rs.fit(path)
+            best = min(path, key=lambda q: q["objective"])
+            p_new = optimise_surface(rs, cfg, targets, best["params"], fixed)
+            e_pred, phi_pred = rs.predict(p_new)
+            pt = lab.evaluate(p_new)
+            pt["stage"] = f"iteration {it + 1}"
+            pt["predicted"] = {"e50_MPa": (e_pred / 1e6).tolist(), "phi_deg": phi_pred,
+                               "objective": _objective(e_pred, phi_pred, targets, cfg)}
+            path.append(pt)
+        best = min(path, key=lambda q: q["objective"])
+        final = best
+        if cfg.test.full_curves_at_end and cfg.test.stop_after_peak_drop is not None:
+            prog.add_total(n_s3)
+            final = lab.evaluate(best["params"], full=True)
+            final["stage"] = "final (full curves)"
+        return {"config": cfg, "prep": prep, "path": path, "best": best, "final": final,
+                "paper_point": path[0], "simulations": lab.simulations,
+                "seconds": time.perf_counter() - t0, "seconds_per_test": lab.seconds_per_test,
+                "specimen_spec": lab.spec}
+    finally:
+        lab.close()
+
+
+# ---------------------------------------------------------------- JSON contract
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, (np.floating, np.integer, np.bool_)):
+        return x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def _rows(point: dict, targets_MPa) -> list:
+    return [{"sigma3_kPa": r["sigma3_kPa"], "e50_MPa": r["e50_MPa"], "target_e50_MPa": T,
+             "peak_deviator_kPa": r["peak_deviator_kPa"]} for r, T in zip(point["results"], targets_MPa)]
+
+
+def _path_entry(pt: dict, targets_MPa) -> dict:
+    m = pt["micro"]
+    return {"stage": pt.get("stage"), "kn_N_per_m": m["kn"], "ks_N_per_m": m["ks"], "mu": m["mu"],
+            "e50_MPa": [r["e50_MPa"] for r in pt["results"]],
+            "e50_error_pct": [100 * e for e in pt["e50_errors"]],
+            "friction_angle_deg": pt["phi_deg"], "objective": pt["objective"],
+            "goal_met": pt["goal_met"], "predicted": pt.get("predicted")}
+
+
+def to_contract(rec: dict) -> dict:
+    """The ``--json`` document: contract keys first, then additive detail keys."""
+    cfg: CalibrationConfig = rec["config"]
+    T = list(cfg.targets.e50_MPa)
+    best, final = rec["best"], rec["final"]
+    m = best["micro"]
+    por = cfg.porosity
+    target_n = eq45_target(cfg)
+    gen = rec["prep"]["generation"]
+    area = cfg.specimen.width_m * cfg.specimen.height_m
+    out = {
+        "microparameters": {
+            "kn_N_per_m": m["kn"], "ks_N_per_m": m["ks"], "mu": m["mu"],
+            "ks_over_kn": m["ks"] / m["kn"],
+            "density_kg_per_m3": cfg.specimen.density_kg_per_m3,
+            "local_damping": cfg.specimen.local_damping,
+            "consolidation": {"kn_N_per_m": cfg.consolidation.kn_N_per_m,
+                              "ks_N_per_m": cfg.consolidation.ks_N_per_m, "mu": cfg.consolidation.mu},
+            "clump_fraction": cfg.specimen.clump_fraction,
+            "psd_diameter_edges_mm": list(cfg.psd.diameter_edges_mm),
+            "psd_area_fractions": list(cfg.psd.area_fractions),
+        },
+        "rows": _rows(final, T),
+        "friction_angle_deg": final["phi_deg"],
+        "target_friction_angle_deg": cfg.targets.friction_angle_deg,
+        "porosity": {
+            "n_max": por.n_max, "n_min": por.n_min, "relative_density": por.relative_density,
+            "target_eq4_5": target_n, "band": list(tolerance_band(target_n, por.tolerance)),
+            "specimen_design": por.specimen, "specimen_measured": gen.porosity,
+            "after_consolidation": {str(c["sigma3_kPa"]): c.get("porosity") for c in rec["prep"]["consolidation"]},
+        },
+        "simulations": int(rec["simulations"]),
+        # ---- additive detail (not part of the contract) ----
+        "format": JSON_FORMAT,
+        "goal_met": bool(final["goal_met"]),
+        "e50_error_pct": [100 * e for e in final["e50_errors"]],
+        "cohesion_kPa": final["cohesion_kPa"],
+        "path": [_path_entry(pt, T) for pt in rec["path"]],
+        "paper_microparameters": _path_entry(rec["paper_point"], T)
+        | {"rows": _rows(rec["paper_point"], T)},
+        "specimen": {"counts": gen.counts, "paper_table2_counts": list(PAPER_TABLE2_COUNTS),
+                     "n_discs": gen.n_discs, "n_clumps": gen.n_clumps,
+                     "fractions_back_figured_from_table2": fractions_from_counts(PAPER_TABLE2_COUNTS, area, por.specimen),
+                     "stages": gen.stages, "seconds": gen.seconds},
+        "consolidation": rec["prep"]["consolidation"],
+        "tests": [{k: v for k, v in r.items() if k not in ("curve",)} for r in final["results"]],
+        "curves": [{"sigma3_kPa": r["sigma3_kPa"], **r["curve"]} for r in final["results"]],
+        "timing": {"total_s": rec["seconds"], "biaxial_tests_s": rec["seconds_per_test"],
+                   "workers": cfg.fit.workers, "cpu_count": os.cpu_count(),
+                   "load_average": list(os.getloadavg())},
+    }
+    return _jsonable(out)
+
+
+def run_calibration(config, workdir: str | None = None, verbose: bool = True) -> dict:
+    """Calibrate from a :class:`CalibrationConfig` (or a dict of the ``[calibration]``
+    section) and return the JSON contract (docs/calibration.md)."""
+    cfg = config if isinstance(config, CalibrationConfig) else CalibrationConfig.model_validate(config)
+    return to_contract(calibrate(cfg, workdir, verbose))
