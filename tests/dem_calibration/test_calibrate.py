@@ -1,0 +1,84 @@
+"""Response surface, config model and JSON contract (no DEM runs except the tiny one)."""
+import math
+
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+from pjreport_dem.calibration import calibrate as K
+from pjreport_dem.calibration.config import CalibrationConfig
+
+TARGETS = np.array([68.15, 70.10, 71.20, 73.00, 74.80]) * 1e6
+
+
+def fake_point(kn, mu):
+    """A synthetic 'DEM': ln E50 linear in ln kn, ln mu (exactly the surrogate's form)."""
+    e50 = [0.4 * kn * (mu / 2.0) ** 0.1 * (1 + 0.02 * i) for i in range(5)]
+    phi = 32.0 + 6.0 * math.log(mu) + 0.5 * math.log(kn / 1e8)
+    return {"params": {"kn": kn, "mu": mu}, "results": [{"e50": e} for e in e50], "phi_deg": phi}
+
+
+def test_response_surface_recovers_an_exact_log_linear_model():
+    rs = K.ResponseSurface(["kn", "mu"])
+    rs.fit([fake_point(2e8, 2.0), fake_point(1.4e8, 2.0), fake_point(2e8, 1.4)])
+    e, phi = rs.predict({"kn": 1.7e8, "mu": 1.1})
+    ref = fake_point(1.7e8, 1.1)
+    assert e == pytest.approx([r["e50"] for r in ref["results"]], rel=1e-10)
+    assert phi == pytest.approx(ref["phi_deg"], abs=1e-10)
+
+
+def test_surface_optimum_meets_targets_of_a_reachable_model():
+    cfg = CalibrationConfig()
+    rs = K.ResponseSurface(["kn", "mu"])
+    rs.fit([fake_point(2e8, 2.0), fake_point(1.4e8, 2.0), fake_point(2e8, 1.4)])
+    p = K.optimise_surface(rs, cfg, TARGETS, {"kn": 2e8, "mu": 2.0}, {"ks_ratio": 1.0})
+    e, phi = rs.predict(p)
+    assert phi == pytest.approx(38.0, abs=0.05)
+    assert np.max(np.abs(e / TARGETS - 1)) < 0.05
+
+
+def test_config_defaults_are_the_papers_and_validation_names_the_key():
+    cfg = CalibrationConfig()
+    assert cfg.loading.kn_N_per_m == 2e8 and cfg.loading.mu == 2.0
+    assert cfg.consolidation.kn_N_per_m == 1e8 and cfg.consolidation.mu == 1.0
+    assert cfg.targets.e50_MPa == [68.15, 70.10, 71.20, 73.00, 74.80]
+    with pytest.raises(ValidationError, match="e50_MPa"):
+        CalibrationConfig.model_validate({"targets": {"sigma3_kPa": [100], "e50_MPa": [1, 2]}})
+    with pytest.raises(ValidationError, match="extra"):
+        CalibrationConfig.model_validate({"specimen": {"widht_m": 0.3}})
+
+
+def test_specimen_spec_band_from_eq4_5():
+    spec = K.specimen_spec(CalibrationConfig())
+    assert (round(spec.porosity_band[0], 3), round(spec.porosity_band[1], 3)) == (0.141, 0.155)
+    assert spec.psd.counts(0.18, 0.145) == [1444, 545, 83]
+
+
+def test_project_file_parses():
+    import tomllib
+    from pathlib import Path
+
+    p = Path(__file__).resolve().parents[2] / "projects" / "shenyang-sand-calibration.toml"
+    cfg = CalibrationConfig.model_validate(tomllib.loads(p.read_text())["calibration"])
+    assert cfg.specimen.width_m == 0.3 and cfg.fit.parameters == ["kn", "mu"]
+
+
+CONTRACT_KEYS = {"microparameters", "rows", "friction_angle_deg", "target_friction_angle_deg",
+                 "porosity", "simulations"}
+
+
+def test_run_calibration_contract_on_a_tiny_specimen(tmp_path):
+    """End to end on 0.1 x 0.2 m, two confining stresses, no refinement: the JSON contract."""
+    cfg = {"specimen": {"width_m": 0.1, "height_m": 0.2},
+           "targets": {"sigma3_kPa": [100, 200], "e50_MPa": [30, 32]},
+           "test": {"max_axial_strain": 0.02, "stop_after_peak_drop": None},
+           "fit": {"max_iterations": 0, "parameters": ["kn"]}}
+    out = K.run_calibration(cfg, str(tmp_path), verbose=False)
+    assert CONTRACT_KEYS <= set(out)
+    assert {"kn_N_per_m", "ks_N_per_m", "mu"} <= set(out["microparameters"])
+    assert [set(r) for r in out["rows"]] == [{"sigma3_kPa", "e50_MPa", "target_e50_MPa", "peak_deviator_kPa"}] * 2
+    assert out["simulations"] == 4                         # design: start + one star point, 2 sigma3
+    assert out["microparameters"]["ks_N_per_m"] == out["microparameters"]["kn_N_per_m"]
+    assert out["target_friction_angle_deg"] == 38.0
+    assert 0.141 <= out["porosity"]["specimen_measured"] <= 0.155
+    assert len(out["path"]) == 2
