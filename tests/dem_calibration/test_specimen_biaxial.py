@@ -57,3 +57,21 @@ def test_short_biaxial_records_a_hardening_curve(specimen):
     assert r.inertial_number < 1e-3
     # volumetric strain starts compressive (contraction before dilation)
     assert r.volumetric_strain[5] > -1e-3
+
+
+def test_clump_option_expands_rigidly_into_the_band():
+    """10 % of the discs as 3-pebble clumps: pebble offsets scale with the radii
+    (offset / pebble radius = 0.45 / 0.55 after all expansion steps), band reached."""
+    sp = generate_specimen(SpecimenSpec(width=0.1, height=0.2, max_steps_per_stage=5000, seed=2,
+                                        clump_fraction=0.1))
+    assert sp.n_clumps > 10
+    P = sp.sim.P
+    peb = P.body >= 0
+    # (the offsets are from the union centroid, found by quadrature to ~1e-5)
+    assert np.hypot(P.ox[peb], P.oy[peb]) / P.r[peb] == pytest.approx(0.45 / 0.55, rel=1e-4)
+    # pebbles sit where the clump frame puts them
+    cl = sp.sim.CL
+    b = P.body[peb]
+    d = np.hypot(P.x[peb] - cl[b, 0], P.y[peb] - cl[b, 1])
+    assert d == pytest.approx(np.hypot(P.ox[peb], P.oy[peb]), rel=1e-6)
+    assert sp.within_band
