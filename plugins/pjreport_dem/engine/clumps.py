@@ -18,8 +18,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
+from .contact import sgn as _sgn
 from .state import C_FX, C_FY, C_I, C_M, C_TH, C_TQ, C_VX, C_VY, C_W, C_X, C_Y
 
 
@@ -57,9 +58,12 @@ def union_properties(x, y, r, density, resolution=400):
     return area * h * h, xg, yg, jp
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy")
 def clump_pass(P, CL, CPTR, CIDX, prm_dt, gx, gy, alpha, cdisp2, cke):
-    """Integrate all clumps and move their pebbles rigidly (see module docstring)."""
+    """Integrate all clumps and move their pebbles rigidly (see module docstring).
+
+    Serial: the per-clump work is small next to the contact passes, and a parfor
+    would add compile time."""
     ncl = CL.shape[0]
     dt = prm_dt
     px = P.x
@@ -75,7 +79,7 @@ def clump_pass(P, CL, CPTR, CIDX, prm_dt, gx, gy, alpha, cdisp2, cke):
     poy = P.oy
     x0 = P.x0
     y0 = P.y0
-    for c in prange(ncl):  # locals: prange writes via tuple attributes are lost
+    for c in range(ncl):
         xg = CL[c, C_X]
         yg = CL[c, C_Y]
         fx = 0.0
@@ -97,9 +101,9 @@ def clump_pass(P, CL, CPTR, CIDX, prm_dt, gx, gy, alpha, cdisp2, cke):
         vy = CL[c, C_VY]
         w = CL[c, C_W]
         if alpha > 0.0:
-            fx -= alpha * abs(fx) * np.sign(vx)
-            fy -= alpha * abs(fy) * np.sign(vy)
-            t -= alpha * abs(t) * np.sign(w)
+            fx -= alpha * abs(fx) * _sgn(vx)
+            fy -= alpha * abs(fy) * _sgn(vy)
+            t -= alpha * abs(t) * _sgn(w)
         vx += fx / M * dt
         vy += fy / M * dt
         w += t / Ic * dt
