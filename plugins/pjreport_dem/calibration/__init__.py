@@ -7,3 +7,7 @@ consolidation, platen loading, Table 5 patterns, E50 / peak / residual, Mohr-Cou
 (the ``[calibration]`` project section) and :func:`run_calibration` (JSON contract).
 See ``docs/calibration.md``.
 """
+from .calibrate import run_calibration
+from .config import CalibrationConfig
+
+__all__ = ["run_calibration", "CalibrationConfig"]
