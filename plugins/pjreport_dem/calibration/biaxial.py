@@ -237,7 +237,7 @@ def consolidate(sim: Simulation, spec: BiaxialSpec, props: Microparameters,
         EA.set_wall_servo(sim, w, spec.sigma3, vmax, spec.servo_gain)
     steps, ok_in_row, err = 0, 0, math.inf
     while steps < spec.max_consolidation_steps:
-        sim.run(spec.check_every)
+        EA.run(sim, spec.check_every)
         steps += spec.check_every
         err = max(abs(s - spec.sigma3) for s in wall_stresses(sim).values()) / spec.sigma3
         ok_in_row = ok_in_row + 1 if err < spec.stress_tolerance else 0
@@ -281,7 +281,7 @@ def shear(sim: Simulation, spec: BiaxialSpec, progress=None) -> dict:
         v = loading_velocity(spec.pattern, steps, spec.ramp_steps, v_target)
         EA.set_wall_velocity(sim, BOTTOM, 0.0, v)
         EA.set_wall_velocity(sim, TOP, 0.0, -v)
-        sim.run(spec.record_every)
+        EA.run(sim, spec.record_every)
         steps += spec.record_every
         record()
         # The PFC servo is proportional only: a dilating specimen needs a wall speed,

@@ -10,9 +10,21 @@ Every function invalidates the Verlet list where the geometry changes.
 """
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from pjreport_dem.engine import state as S
+
+#: numba threads for every run of the calibration lab.  The engine's default (1 thread
+#: below 4000 particles, all above) made a 2-thread run 8x slower than 1 thread on the
+#: loaded shared machine, so the lab pins it: PJREPORT_DEM_THREADS (default 1).
+RUN_THREADS = int(os.environ.get("PJREPORT_DEM_THREADS", "1"))
+
+
+def run(sim, n_steps: int) -> None:
+    """``sim.run(n_steps)`` with the lab's thread count (:data:`RUN_THREADS`)."""
+    sim.run(n_steps, threads=RUN_THREADS)
 
 
 def scale_radii(sim, factor: float) -> None:

@@ -105,8 +105,8 @@ def air_pluviation(spec: PackingSpec = PackingSpec()) -> dict:
         sim.add_discs(xs[:k], np.full(k, y), r, spec.density, vy=-0.1)
         released += k
         row += 1
-        sim.run(max(1, int(spec.row_interval / dt)))
-    sim.run(int(spec.settle_time / dt))
+        EA.run(sim, max(1, int(spec.row_interval / dt)))
+    EA.run(sim, int(spec.settle_time / dt))
     out = deposit_porosity(sim, spec.width, spec.circle_fraction)
     out.update(sim=sim, spec=spec)
     return out
@@ -150,7 +150,7 @@ def vibrate(pluviated: dict, vib: VibrationSpec = VibrationSpec()) -> dict:
             if vib.mode == "biaxial":
                 EA.set_wall_velocity(sim, 1, -v, 0.0)
                 EA.set_wall_velocity(sim, 2, v, 0.0)
-            sim.run(sub)
+            EA.run(sim, sub)
             step += sub
         history.append(deposit_porosity(sim, spec.width, spec.circle_fraction)["porosity"])
         load_err = abs(sim.wall_stress(w_top) - vib.overload) / vib.overload
@@ -160,12 +160,12 @@ def vibrate(pluviated: dict, vib: VibrationSpec = VibrationSpec()) -> dict:
         EA.freeze_wall(sim, w)
     EA.set_contact_properties(sim, spec.kn, spec.kn, spec.mu, walls_mu=None)
     sim.set_dt(sim.critical_timestep())
-    sim.run(int(vib.settle_time / sim.dt))
+    EA.run(sim, int(vib.settle_time / sim.dt))
     # settle further until the overload error is within the paper's 0.05 % (max 3 s)
     for _ in range(100):
         if abs(sim.wall_stress(w_top) - vib.overload) / vib.overload < vib.load_tolerance:
             break
-        sim.run(int(0.03 / sim.dt))
+        EA.run(sim, int(0.03 / sim.dt))
     out = deposit_porosity(sim, spec.width, spec.circle_fraction)
     out.update(cycles=len(history), history=history, sim=sim, spec=spec,
                overload_error=abs(sim.wall_stress(w_top) - vib.overload) / vib.overload)

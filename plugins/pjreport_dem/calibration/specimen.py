@@ -161,7 +161,7 @@ def cycle_to_balance(sim: Simulation, spec: SpecimenSpec) -> tuple[int, float]:
     """
     steps, ratio = 0, math.inf
     while steps < spec.max_steps_per_stage:
-        sim.run(spec.check_every)
+        EA.run(sim, spec.check_every)
         steps += spec.check_every
         ratio = EA.unbalanced_force_ratio(sim)
         if ratio < spec.balance_ratio:
@@ -180,7 +180,7 @@ def grow_gradually(sim: Simulation, factor: float, max_increment: float, steps_p
     f = factor ** (1.0 / n_inc)
     for _ in range(n_inc):
         EA.scale_radii(sim, f)
-        sim.run(steps_per_increment)
+        EA.run(sim, steps_per_increment)
     return n_inc * steps_per_increment
 
 
