@@ -146,7 +146,9 @@ class Lab:
         self.cfg = cfg
         self.sigma3 = [s * 1e3 for s in cfg.targets.sigma3_kPa]
         self.targets = [e * 1e6 for e in cfg.targets.e50_MPa]
-        self.workdir = Path(workdir or tempfile.mkdtemp(prefix="pjreport-calib-"))
+        # state files: kept in ``workdir`` if given, else in a temporary dir removed by close()
+        self._tmp = None if workdir else tempfile.TemporaryDirectory(prefix="pjreport-calib-")
+        self.workdir = Path(workdir or self._tmp.name)
         self.workdir.mkdir(parents=True, exist_ok=True)
         self.progress = progress or Progress(0, enabled=False)
         self.simulations = 0
@@ -158,6 +160,8 @@ class Lab:
     def close(self):
         if self.pool is not None:
             self.pool.shutdown()
+        if self._tmp is not None:
+            self._tmp.cleanup()
 
     def prepare(self) -> dict:
         """Generate the specimen and consolidate it at every ``sigma_3``."""
