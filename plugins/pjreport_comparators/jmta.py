@@ -14,7 +14,6 @@ notes and are required inputs (beta as one value or [low, base, high] for bands)
 from __future__ import annotations
 
 import math
-from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator

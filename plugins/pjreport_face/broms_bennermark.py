@@ -16,7 +16,6 @@ clay. When the axis layer has no c_u the model stops with an input error, unless
 """
 from __future__ import annotations
 
-import math
 from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field

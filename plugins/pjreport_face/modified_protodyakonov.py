@@ -29,6 +29,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from pjreport import hookimpl
 from pjreport.contracts import FaceResult, RunContext, Section, Trace
+from pjreport_face._common import finish, water_and_margin
 
 
 class Options(BaseModel):
@@ -84,20 +85,8 @@ class ModifiedProtodyakonov:
             K = t.add("Earth pressure coefficient", "K_0", "1 - sin(phi)", f"1 - sin({deg:.1f})", 1 - math.sin(phi), "-")
         earth = t.add("Effective face pressure (average)", "p'", "K (q + gamma' D/2)",
                       f"{K:.4f} x ({q / 1e3:.2f} + {gam / 1e3:.2f} x {D / 2:.3f}) kPa", K * (q + gam * D / 2) / 1e3, "kPa") * 1e3
-        closed = s.closed_face
-        u = g.pore_pressure(s.axis_depth_m) if closed else 0.0
-        dp = s.face_support_margin_Pa if closed else 0.0
-        t.add("Pore pressure at axis", "u", "gamma_w (z_axis - z_w)" if closed else "open face: dewatered",
-              f"{g.gamma_w / 1e3:.2f} x ({s.axis_depth_m:.2f} - {g.groundwater_depth_m:.2f})" if closed else "-", u / 1e3, "kPa")
-        p = t.add("Face pressure", "p", "p' + u + Delta p", f"{earth / 1e3:.2f} + {u / 1e3:.2f} + {dp / 1e3:.2f} kPa",
-                  (earth + u + dp) / 1e3, "kPa") * 1e3
-        A = math.pi * D**2 / 4
-        F = t.add("Face force", "F_face", "p pi D^2/4", f"{p / 1e3:.2f} kPa x {A:.3f} m^2", p * A / 1e3, "kN") * 1e3
-        notes = ["reconstruction of Ji et al. (2018): provisional"]
-        if not closed:
-            notes.append("open face assumed dewatered: pore pressure not included")
-        return FaceResult(pressure_Pa=p, force_N=F, earth_Pa=earth, water_Pa=u, margin_Pa=dp,
-                          min_support_Pa=(earth + u) if closed else None, trace=t, notes=notes)
+        u, dp = water_and_margin(s, t)
+        return finish(s, t, earth, u, dp, ["reconstruction of Ji et al. (2018): provisional"], min_support=earth + u)
 
 
 MODEL = ModifiedProtodyakonov()

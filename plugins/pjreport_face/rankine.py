@@ -22,6 +22,7 @@ from pydantic import BaseModel, ConfigDict
 
 from pjreport import hookimpl
 from pjreport.contracts import FaceResult, RunContext, Section, Trace
+from pjreport_face._common import finish, water_and_margin
 
 
 class Options(BaseModel):
@@ -39,7 +40,6 @@ class Rankine:
 
     def face_pressure(self, s: Section, o: Options, ctx: RunContext) -> FaceResult:
         t = Trace(f"Face pressure: Rankine {o.state.replace('_', '-')}", s.chainage_m, references=["ASCE/CI 36-15"])
-        D = s.shield_diameter_m
         g = s.ground
         layer = s.layer_at_axis
         phi = layer.friction_angle
@@ -56,20 +56,8 @@ class Rankine:
             t.add("Active coefficient", "K_a", "tan^2(45 - phi'/2)", f"tan^2(45 - {deg:.1f}/2)", Ka, "-")
             earth = t.add("Effective earth pressure", "sigma'_a", "K_a sigma'_v - 2 c sqrt(K_a)",
                           f"{Ka:.4f} x {sv / 1e3:.2f} - 2 x {layer.cohesion / 1e3:.2f} x sqrt({Ka:.4f}) kPa", active / 1e3, "kPa") * 1e3
-        closed = s.closed_face
-        u = g.pore_pressure(s.axis_depth_m) if closed else 0.0
-        dp = s.face_support_margin_Pa if closed else 0.0
-        t.add("Pore pressure at axis", "u", "gamma_w (z_axis - z_w)" if closed else "open face: dewatered",
-              f"{g.gamma_w / 1e3:.2f} x ({s.axis_depth_m:.2f} - {g.groundwater_depth_m:.2f})" if closed else "-", u / 1e3, "kPa")
-        p = t.add("Face pressure", "p", "sigma'_h + u + Delta p", f"{earth / 1e3:.2f} + {u / 1e3:.2f} + {dp / 1e3:.2f} kPa",
-                  (earth + u + dp) / 1e3, "kPa") * 1e3
-        A = math.pi * D**2 / 4
-        F = t.add("Face force", "F_face", "p pi D^2/4", f"{p / 1e3:.2f} kPa x {A:.3f} m^2", p * A / 1e3, "kN") * 1e3
-        blowout = g.total_vertical_stress(s.cover_m)
-        notes = [] if closed else ["open face assumed dewatered: pore pressure not included"]
-        return FaceResult(pressure_Pa=p, force_N=F, earth_Pa=earth, water_Pa=u, margin_Pa=dp,
-                          min_support_Pa=(u + active) if closed else None, blowout_Pa=blowout if closed else None,
-                          trace=t, notes=notes)
+        u, dp = water_and_margin(s, t)
+        return finish(s, t, earth, u, dp, [], min_support=u + active, blowout=g.total_vertical_stress(s.cover_m))
 
 
 MODEL = Rankine()
