@@ -9,7 +9,7 @@ from __future__ import annotations
 import multiprocessing as mp
 from typing import Any, Callable
 
-TIMEOUT_S = 600.0  # a child stuck this long (e.g. a lock inherited mid-use) is replaced by in-process work
+TIMEOUT_S = 60.0  # figures take ~2 s; a child stuck this long (a lock inherited mid-use) is replaced by in-process work
 
 
 def start(fn: Callable[..., Any], *args: Any) -> Callable[[], Any]:
