@@ -87,13 +87,10 @@ class MeasuredLog:
 
 # ------------------------------------------------------------------------ reading
 def read_log(path: str | Path, drive_length_m: float | None = None) -> MeasuredLog:
+    from pjreport.project import read_input_bytes
+
     path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise InputError(f"{path}: measured log not found") from None
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read ({exc.strerror})") from None
+    raw = read_input_bytes(path, "measured log")
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError:

@@ -374,13 +374,18 @@ class LoadedProject:
         return self.path.parent
 
 
-def read_toml(path: Path) -> tuple[bytes, dict]:
+def read_input_bytes(path: Path, what: str) -> bytes:
+    """The bytes of an input file, or an InputError (exit 3) that names it."""
     try:
-        raw = path.read_bytes()
+        return path.read_bytes()
     except FileNotFoundError:
-        raise InputError(f"{path}: project file not found") from None
+        raise InputError(f"{path}: {what} not found") from None
     except OSError as exc:
         raise InputError(f"{path}: cannot read ({exc.strerror})") from None
+
+
+def read_toml(path: Path) -> tuple[bytes, dict]:
+    raw = read_input_bytes(path, "project file")
     try:
         return raw, tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError:
