@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from models_support import drive
-from pjreport_checks import gradient_component, intermediate_jacking_stations as ijs, main_jack_capacity, pushback
+from pjreport_checks import intermediate_jacking_stations as ijs, main_jack_capacity, pushback
 from pjreport_checks.settings import ChecksSection
 
 

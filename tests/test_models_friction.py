@@ -1,7 +1,6 @@
 """Interface-friction tables: sourced cells, interpolation by mass ratio, missing cells, user and plugin tables."""
 from __future__ import annotations
 
-import sys
 import types
 from pathlib import Path
 

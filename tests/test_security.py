@@ -1,7 +1,6 @@
 """Project files are data: user strings are escaped; the PDF renderer fetches nothing from the network."""
 from __future__ import annotations
 
-from pathlib import Path
 
 import pytest
 

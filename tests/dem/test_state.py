@@ -3,7 +3,6 @@ import math
 
 import numpy as np
 import pytest
-from scipy.spatial import cKDTree
 
 from pjreport.errors import NumericalError
 from pjreport_dem.engine import DEMBlowUpError, Simulation
