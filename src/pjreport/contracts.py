@@ -198,6 +198,9 @@ class RunContext:
     cache_hits: list[str] = field(default_factory=list)
     trace_indices: tuple[int, ...] = ()  # sections the report works in full (models trace these)
     face_force_N: Any = None  # governing face force per station (np.ndarray), set before comparators run
+    # interface friction of the project's friction table, (section, case) -> mu; set by the
+    # pipeline before the normal-force backend runs (a backend that models the interface uses it)
+    interface_friction: Callable[["Section", "InterfaceCase"], float] | None = None
 
     def rng(self, stream: str) -> np.random.Generator:
         """An independent generator per named stream, derived from the project seed."""
@@ -219,6 +222,7 @@ class NormalForceResult:
     details: dict[str, np.ndarray] = field(default_factory=dict)  # e.g. sigma_v_Pa, sigma_h_Pa
     traces: dict[int, Trace] = field(default_factory=dict)  # section index -> worked trace
     distributions: dict[int, dict[str, np.ndarray]] = field(default_factory=dict)  # angle_rad, stress_Pa
+    extra: dict[str, Any] = field(default_factory=dict)  # backend-specific plain data (read by its own report sections)
 
 
 @dataclass

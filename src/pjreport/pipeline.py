@@ -195,6 +195,7 @@ def run(loaded, registry, ctx: RunContext) -> Outcome:
     if deviation.extrapolated.any():
         ctx.warn(f"deviation factor extrapolated beyond its table at {int(deviation.extrapolated.sum())} stations")
     nf_model, nf_ref = use("normal_force", p.models.normal_force)
+    ctx.interface_friction = lambda s, case: fric_model.coefficient(_query(s, case.state, case.sand_mass_fraction), fric_ref).mu
     gradient = gradient_component(sections, x)
     friction_integral = getattr(dev_model, "friction_integral", None)
     envelopes, normal = {}, {"backend": nf_ref.id, "by_envelope": {}, "results": {}}

@@ -278,7 +278,9 @@ def figure_context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
     p = loaded.model
     jack = p.machine.main_jack_capacity
     normal = figures.normal_stress_figure(outcome, outcome.representative_index)
-    rows = sensitivity.tornado(loaded, registry)
+    base = {k: env["max_force_kN"] for k, env in results["envelopes"].items()}
+    rows = sensitivity.tornado(loaded, registry, base)
+    sur = sensitivity.surrogate(p, registry)
     best = sensitivity.for_envelope(rows, "best")
     return {
         "envelopes": figures.envelope_figure(results, p.pipe.allowable_jacking_force / 1e3, jack / 1e3 if jack else None),
@@ -286,6 +288,7 @@ def figure_context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
         "normal": normal[0] if normal else None, "normal_at_m": normal[1] if normal else None,
         "tornado": figures.tornado_figure(best, results["envelopes"]["best"]["max_force_kN"], "best estimate"),
         "sensitivity": rows,
+        "sensitivity_surrogate": sur,
     }
 
 

@@ -116,13 +116,31 @@ def _lean(p):
     return p.model_copy(update={"models": models})
 
 
+def surrogate(p, registry) -> str | None:
+    """Id of the cheap normal-force model the reruns use when the selected backend names
+    one (``sensitivity_surrogate``, e.g. a simulation backend), else None."""
+    model = registry.models["normal_force"].get(p.models.normal_force.id)
+    sid = getattr(model, "sensitivity_surrogate", None)
+    return sid if sid and sid in registry.models["normal_force"] else None
+
+
+def _with_surrogate(p, registry):
+    sid = surrogate(p, registry)
+    if sid is None:
+        return p
+    from pjreport.project import _options_member
+
+    ref = _options_member("normal_force", registry.models["normal_force"][sid])(id=sid)
+    return p.model_copy(update={"models": p.models.model_copy(update={"normal_force": ref})})
+
+
 def _max_forces(loaded, p, registry) -> dict[str, float]:
     from pjreport import pipeline
     from pjreport.cache import DiskCache
     from pjreport.contracts import RunContext
 
     variant = copy.copy(loaded)
-    variant.model = _lean(p)
+    variant.model = _lean(_with_surrogate(p, registry))
     ctx = RunContext(seed=p.seed, cache=DiskCache(enabled=False), project_dir=str(loaded.directory))
     out = pipeline.run(variant, registry, ctx)
     return {name: float(np.max(env["force_N"])) / 1e3 for name, env in out.envelopes.items()}
@@ -133,12 +151,21 @@ def _with_default(pair, registry):
     return p, override or registry
 
 
-def tornado(loaded, registry) -> list[dict[str, Any]]:
-    """Rows: label, range, and per envelope the max force (kN) at the low and high input."""
+def tornado(loaded, registry, base: dict[str, float] | None = None) -> list[dict[str, Any]]:
+    """Rows: label, range, and per envelope the max force (kN) at the low and high input.
+
+    With a surrogate normal-force model (see :func:`surrogate`) the reruns give the
+    surrogate's changes, added to ``base`` (the max forces of the real run, kN per envelope)."""
     rows = []
+    shift = {}
+    if base is not None and surrogate(loaded.model, registry) is not None:
+        ref = _max_forces(loaded, loaded.model, registry)
+        shift = {k: base[k] - ref[k] for k in ref if k in base}
     for v in variations(loaded.model):
         lo = _max_forces(loaded, *_with_default(v.low(loaded.model, registry), registry))
         hi = _max_forces(loaded, *_with_default(v.high(loaded.model, registry), registry))
+        lo = {k: x + shift.get(k, 0.0) for k, x in lo.items()}
+        hi = {k: x + shift.get(k, 0.0) for k, x in hi.items()}
         rows.append({"label": v.label, "range": v.range, "low": lo, "high": hi,
                      "swing": {k: abs(hi[k] - lo[k]) for k in lo}})
     return rows

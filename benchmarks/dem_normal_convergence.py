@@ -1,0 +1,95 @@
+"""Particle-size convergence of the DEM normal-force backend, and the stress-boundary check.
+
+For one Wu'ai section (projects/wuai-slurry-dem.toml, first station) and the sand-alone
+interface (the case with the most soil contact), runs the free field + excavation at
+several particle scales s (discs s times the calibrated 5-20 mm grains) and records N',
+the contact arc, the free-field vertical stress error and K0, the disc count and the
+times. Then, at one scale, compares the stress boundary (servo wall 1 D above the crown)
+with the full cover up to the ground surface.
+
+    PYTHONPATH=src:plugins python benchmarks/dem_normal_convergence.py [--scales 80 60 45 35] \
+        [--boundary-scale 60] [--json benchmarks/results/dem_normal_convergence.json]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path[:0] = [str(ROOT / "src"), str(ROOT / "plugins")]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--project", default=str(ROOT / "projects" / "wuai-slurry-dem.toml"))
+    ap.add_argument("--scales", type=float, nargs="+", default=[80, 60, 45, 35])
+    ap.add_argument("--boundary-scale", type=float, default=60)
+    ap.add_argument("--seeds", type=int, default=1, help="seeds per scale (scatter of N')")
+    ap.add_argument("--json", default=str(ROOT / "benchmarks" / "results" / "dem_normal_convergence.json"))
+    a = ap.parse_args()
+
+    from pjreport import pipeline
+    from pjreport.contracts import InterfaceCase, InterfaceState
+    from pjreport.plugins import load_registry
+    from pjreport.project import load_project
+    from pjreport_dem.normal_force import backend as B
+    from pjreport_dem.normal_force import section as SEC
+
+    registry = load_registry()
+    loaded = load_project(Path(a.project), registry)
+    p = loaded.model
+    s = pipeline.build_sections(p)[0]
+    fric = registry.models["friction_table"][p.models.friction_table.id]
+    case = InterfaceCase(InterfaceState.SAND, 1.0)
+    mu = fric.coefficient(pipeline._query(s, case.state, 1.0), p.models.friction_table).mu
+    base = p.models.normal_force
+    cal, source, _ = B.load_calibration(base, str(loaded.directory))
+
+    def one(scale, seed, **over):
+        o = base.model_copy(update={"scale": scale, **over})
+        spec = B.section_spec(s, o, cal, seed)
+        cs = B.case_spec(spec, case, mu, o.lining)
+        load0 = os.getloadavg()[0]
+        t0 = time.perf_counter()
+        out = SEC.run_section(spec, cs)
+        total = time.perf_counter() - t0
+        ff = out["free_field"]
+        row = {"scale": scale, "seed": seed, **over, "n_particles": ff["n_particles"],
+               "mean_diameter_m": ff["mean_diameter_m"], "N_kN_per_m": out["N_per_m"] / 1e3,
+               "contact_arc_deg": out["contact_arc_deg"], "free_field_error": ff["free_field_error"],
+               "K0": ff["K0"], "sigma_v_axis_kPa": ff["sigma_v_axis_Pa"] / 1e3,
+               "overburden_axis_kPa": ff["overburden_axis_Pa"] / 1e3, "profile": ff["profile"],
+               "geostatic_steps": ff["steps"], "excavation_steps": out["steps"],
+               "geostatic_s": ff["seconds"], "excavation_s": out["seconds"], "total_s": total,
+               "load_before": load0, "load_after": os.getloadavg()[0]}
+        print(json.dumps({k: v for k, v in row.items() if k != "profile"}), flush=True)
+        return row
+
+    rows = [one(sc, p.seed + k) for sc in a.scales for k in range(a.seeds)]
+    boundary = [one(a.boundary_scale, p.seed, top_cover_D=None)]
+    by = {}
+    for r in rows:
+        by.setdefault(r["scale"], []).append(r["N_kN_per_m"])
+    mean = {sc: sum(v) / len(v) for sc, v in by.items()}
+    finest = sorted(mean)[:2]
+    change = abs(mean[finest[0]] - mean[finest[1]]) / mean[finest[0]]
+    ref = next(r for r in rows if r["scale"] == a.boundary_scale)
+    out = {"project": Path(a.project).name, "chainage_m": s.chainage_m, "case": "sand", "mu_pipe": mu,
+           "calibration": source, "rows": rows, "mean_N_kN_per_m": {str(k): v for k, v in mean.items()},
+           "two_finest": finest, "change_between_two_finest": change, "below_10_percent": change < 0.10,
+           "stress_boundary": {"stress_boundary": {k: ref[k] for k in ("N_kN_per_m", "sigma_v_axis_kPa", "K0", "n_particles", "total_s")},
+                               "full_cover": {k: boundary[0][k] for k in ("N_kN_per_m", "sigma_v_axis_kPa", "K0", "n_particles", "total_s")}},
+           "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
+           "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
+    Path(a.json).parent.mkdir(parents=True, exist_ok=True)
+    Path(a.json).write_text(json.dumps(out, indent=1))
+    print(f"two finest {finest}: change {change:.1%}; wrote {a.json}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,402 @@
+"""DEM normal-force backend: plane-strain DEM sections along the drive give N' around the pipe.
+
+After Ji, Ni & Barla (2019), section 4.2: the normal force acting around the pipe
+circumference is computed section by section with the calibrated DEM (plane strain),
+then multiplied by the interface friction coefficient by the pipeline
+(``f = k_alpha mu N'``). Each section (:mod:`.section`):
+
+* soil box ``width_D`` pipe diameters wide (paper: > 5 D), from a stress boundary
+  ``top_cover_D`` diameters above the crown (servo wall at the effective overburden
+  ``sigma'_v(z_top) = q_s + sum gamma'_i h_i``; ``top_cover_D = none``: the ground
+  surface) to ``depth_below_invert_D`` diameters below the invert (paper: >= 2 D);
+* particles = the calibrated PSD times ``scale`` (default from the convergence study),
+  microparameters from the calibration JSON (``microparameters.kn_N_per_m``,
+  ``ks_N_per_m``, ``mu``; without one the paper's kn = ks = 2e8 N/m, mu = 2,
+  **provisional**); groundwater by effective unit weight;
+* bore = OD + 2 overcut excavated, lining inserted (``big_particle`` or
+  ``bonded_ring``), pipe in rigid-body equilibrium with its net weight
+  ``W - U`` (U = gamma_w pi D^2/4 below the water table; gamma_s pi D^2/4 for slurry);
+* interface: the pipe contacts carry the friction coefficient of the envelope's
+  interface state (sand alone / mixture / slurry alone, from the project's friction
+  table), which reduces the normal force as the paper describes; the slurry pressure
+  supports the open overcut (fraction ``1 - sand mass fraction`` of the support
+  ``dp + (gamma_s - gamma_w)(z - z_axis)``, dp = the machine's face support margin),
+  so in "slurry alone" the pipe floats and touches the soil only where it is pushed.
+
+Outputs per section: N' (N/m), sigma_n(theta), contact arc, free-field check (sigma_v
+vs overburden, K0), force chains. N'(x) is interpolated linearly between the key
+sections: start, end, and every station where the cover gradient, the slope, the
+ground, the groundwater, the machine or the overcut changes. Identical sections are
+computed once; sections run in parallel processes (``workers``) and every result is
+cached by the content hash of its inputs, the calibration and the backend version.
+
+Validity: cohesionless granular ground, plane strain, cover >~ 1 D; particle scale
+effects quantified by the convergence study (docs/dem-backend.md); provisional.
+"""
+from __future__ import annotations
+
+import json
+import math
+import multiprocessing as mp
+import os
+import time
+from pathlib import Path
+from typing import Literal, Sequence
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from pjreport.contracts import InterfaceCase, InterfaceState, NormalForceResult, RunContext, Section, Trace
+from pjreport.errors import InputError, NumericalError
+
+#: the paper's microparameters (Ji, Ni & Barla 2019, 4.2): used when no calibration is given
+PAPER_MICRO = {"kn_N_per_m": 2e8, "ks_N_per_m": 2e8, "mu": 2.0}
+PAPER_PSD = {"psd_diameter_edges_mm": [5.0, 10.0, 15.0, 20.0], "psd_area_fractions": [0.43, 0.44, 0.13]}
+DEFAULT_SCALE = 30.0  # from benchmarks/results/dem_normal_convergence.json (docs/dem-backend.md)
+
+
+class Options(BaseModel):
+    """Options of the DEM normal-force backend."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    scale: float = Field(DEFAULT_SCALE, gt=1.0, le=200.0,
+                         description="particle scale factor s: discs are s times the calibrated 5-20 mm grains")
+    width_D: float = Field(5.0, ge=3.0, le=12.0, description="box width in pipe diameters (paper: > 5)")
+    depth_below_invert_D: float = Field(2.0, ge=1.0, le=6.0, description="box depth below the invert in D (paper: >= 2)")
+    top_cover_D: float | None = Field(1.0, ge=0.5, le=10.0,
+                                      description="modelled cover above the crown in D, the rest replaced by a servo stress boundary; none: up to the ground surface")
+    lining: Literal["big_particle", "bonded_ring"] = Field("big_particle", description="lining model (paper Fig. 14 a / b)")
+    compare_lining: bool = Field(True, description="also run the other lining at the representative section (report comparison)")
+    calibration: str | None = Field(None, description="calibration JSON (docs/calibration.md), relative to the project file")
+    clump_fraction: float | None = Field(None, ge=0.0, le=0.8, description="fraction of 3-disc clumps (default: the calibration's)")
+    design_porosity: float = Field(0.18, gt=0.05, lt=0.4, description="2D porosity for the Eq. 2 disc counts")
+    local_damping: float = Field(0.7, ge=0.0, lt=1.0, description="Cundall local damping")
+    tolerance: float = Field(1e-2, gt=0, le=0.2, description="equilibrium: mean unbalanced / mean contact force")
+    min_steps: int = Field(3000, ge=0, description="minimum steps of each equilibrium stage")
+    max_steps_geostatic: int = Field(60000, ge=1000, description="step cap of the geostatic stage")
+    max_steps_excavation: int = Field(40000, ge=1000, description="step cap after the excavation")
+    workers: int = Field(2, ge=1, le=16, description="parallel processes (sections)")
+    dt_factor: float = Field(1.0, gt=0.0, le=100.0, description="timestep multiplier (1 = 0.3 sqrt(m_min/kn); > 2 is unstable)")
+
+
+# ------------------------------------------------------------------ inputs of one section
+def load_calibration(options: Options, project_dir: str) -> tuple[dict, str, bool]:
+    """(microparameters incl. PSD, source text, provisional)."""
+    if options.calibration is None:
+        return {**PAPER_MICRO, **PAPER_PSD, "clump_fraction": 0.0}, "paper microparameters (Ji, Ni & Barla 2019, 4.2): kn = ks = 2e8 N/m, mu = 2 [provisional: no calibration given]", True
+    path = Path(project_dir) / options.calibration
+    key = "models.normal_force.calibration"
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise InputError(f"{key}: cannot read {path} ({exc.strerror})") from None
+    except ValueError as exc:
+        raise InputError(f"{key}: {path.name} is not JSON ({exc})") from None
+    micro = data.get("microparameters") if isinstance(data, dict) else None
+    if not isinstance(micro, dict):
+        raise InputError(f"{key}: {path.name} has no 'microparameters' object (docs/calibration.md section 7)")
+    out = {**PAPER_MICRO, **PAPER_PSD, "clump_fraction": 0.0}
+    for k in ("kn_N_per_m", "ks_N_per_m", "mu", "clump_fraction"):
+        if k in micro:
+            v = micro[k]
+            if not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0 or (k != "clump_fraction" and k != "mu" and v <= 0):
+                raise InputError(f"{key}: microparameters.{k} = {v!r} in {path.name} is not a valid number")
+            out[k] = float(v)
+    for k in ("psd_diameter_edges_mm", "psd_area_fractions"):
+        if k in micro:
+            out[k] = [float(v) for v in micro[k]]
+    missing = [k for k in PAPER_MICRO if k not in micro]
+    source = f"calibration {path.name}: kn = {out['kn_N_per_m']:.3g} N/m, ks = {out['ks_N_per_m']:.3g} N/m, mu = {out['mu']:.3g}"
+    if missing:
+        source += f" (paper values for {', '.join(missing)} [provisional])"
+    return out, source, bool(missing)
+
+
+def section_spec(s: Section, o: Options, cal: dict, seed: int) -> dict:
+    """Everything one DEM section depends on (JSON-able: the cache key)."""
+    D = s.pipe_outer_diameter_m
+    g = s.ground
+    z_top = 0.0 if o.top_cover_D is None else max(0.0, s.cover_m - o.top_cover_D * D)
+    z_bot = s.invert_depth_m + o.depth_below_invert_D * D
+    gam = [[a, b, ge] for _, a, b, _, ge in g.intervals(0.0, z_bot)]
+    axis_below = s.axis_depth_m > g.groundwater_depth_m
+    return {
+        "D_m": D, "overcut_m": s.overcut_m, "cover_m": s.cover_m, "wall_thickness_m": 0.5 * (D - s.pipe_inner_diameter_m),
+        "width_m": o.width_D * D, "z_top_m": z_top, "z_bot_m": z_bot,
+        "surcharge_Pa": g.surcharge_Pa, "gamma_eff": gam,
+        "pipe_weight_N_per_m": s.pipe_weight_N_per_m,
+        "water_buoyancy_N_per_m": g.gamma_w * math.pi * D ** 2 / 4 if axis_below else 0.0,
+        "slurry_buoyancy_N_per_m": s.lubricant_unit_weight * math.pi * D ** 2 / 4,
+        "slurry_support_Pa": s.face_support_margin_Pa if s.closed_face else 0.0,
+        "slurry_gradient_N_per_m3": s.lubricant_unit_weight - (g.gamma_w if axis_below else 0.0),
+        "scale": o.scale, "psd_edges_m": [e / 1e3 for e in cal["psd_diameter_edges_mm"]],
+        "psd_fractions": cal["psd_area_fractions"], "design_porosity": o.design_porosity,
+        "clump_fraction": cal["clump_fraction"] if o.clump_fraction is None else o.clump_fraction,
+        "micro": {"kn": cal["kn_N_per_m"], "ks": cal["ks_N_per_m"], "mu": cal["mu"], "damping": o.local_damping},
+        "tol": o.tolerance, "min_steps": o.min_steps, "max_steps_geostatic": o.max_steps_geostatic,
+        "max_steps_excavation": o.max_steps_excavation, "dt_factor": o.dt_factor, "seed": int(seed),
+    }
+
+
+def case_spec(spec: dict, case: InterfaceCase, mu_pipe: float, lining: str) -> dict:
+    slurry = case.state is InterfaceState.SLURRY
+    return {"state": case.state.value, "sand_mass_fraction": case.sand_mass_fraction, "mu_pipe": float(mu_pipe),
+            "support_fraction": 1.0 - case.sand_mass_fraction, "lining": lining,
+            "buoyancy_N_per_m": spec["slurry_buoyancy_N_per_m"] if slurry else spec["water_buoyancy_N_per_m"]}
+
+
+def key_sections(sections: Sequence[Section]) -> list[int]:
+    """Start, end and every station where cover gradient, slope, ground, water, machine or overcut change."""
+    n = len(sections)
+    keys = {0, n - 1}
+    c = np.array([s.cover_m for s in sections])
+    x = np.array([s.chainage_m for s in sections])
+    for i in range(1, n - 1):
+        a, b = sections[i - 1], sections[i]
+        g1 = (c[i] - c[i - 1]) / max(x[i] - x[i - 1], 1e-12)
+        g2 = (c[i + 1] - c[i]) / max(x[i + 1] - x[i], 1e-12)
+        if (abs(g2 - g1) > 1e-9 or a.slope != b.slope or a.ground != b.ground or a.machine_type != b.machine_type
+                or a.overcut_m != b.overcut_m or a.pipe_outer_diameter_m != b.pipe_outer_diameter_m):
+            keys.add(i)
+    return sorted(keys)
+
+
+# ------------------------------------------------------------------ jobs in processes
+def _job(kind: str, spec: dict, case: dict | None, state_path: str | None, label: str, queue) -> dict:
+    from . import section as SEC
+    from pjreport_dem.engine import Simulation
+
+    def progress(text, fraction):
+        if queue is not None:
+            queue.put(("progress", label, text, fraction))
+
+    if kind == "geostatic":
+        sim, info = SEC.geostatic(spec, progress)
+        _save_state(sim, state_path)
+        return info
+    sim = Simulation.load(state_path)
+    return SEC.excavate(sim, spec, case, progress)
+
+
+def _save_state(sim, path: str) -> None:
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    tmp = p.with_name(f".tmp-{os.getpid()}-{p.name}")
+    sim.save(str(tmp))
+    os.replace(tmp, p)
+
+
+def _child(send, kind, spec, case, state_path, label, queue):
+    try:
+        send.send(("ok", _job(kind, spec, case, state_path, label, queue)))
+    except BaseException as exc:  # handed to the parent
+        from pjreport.errors import PjreportError
+
+        code = exc.exit_code if isinstance(exc, PjreportError) else None
+        send.send(("error", type(exc).__name__, str(getattr(exc, "message", exc)), code))
+    finally:
+        send.close()
+
+
+def run_jobs(jobs: list[dict], workers: int, progress) -> list[dict]:
+    """Run jobs (dicts with kind, spec, case, state_path, label) in up to ``workers``
+    forked processes (in process where fork is unavailable); progress with ETA."""
+    if not jobs:
+        return []
+    t0 = time.perf_counter()
+    frac = {j["label"]: 0.0 for j in jobs}
+    results: dict[int, dict] = {}
+
+    def report(label, text):
+        done = sum(frac.values()) / len(frac)
+        el = time.perf_counter() - t0
+        eta = f", ETA {el * (1 - done) / done:.0f} s" if done > 0.02 else ""
+        progress(f"DEM {label}: {text}{eta}", 0.2 + 0.6 * done)
+
+    if workers <= 1 or "fork" not in mp.get_all_start_methods():
+        for k, j in enumerate(jobs):
+            def cb(text, f, label=j["label"]):
+                frac[label] = f
+                report(label, text)
+            results[k] = _run_here(j, cb)
+        return [results[k] for k in range(len(jobs))]
+    ctx = mp.get_context("fork")
+    queue = ctx.Queue()
+    pending = list(enumerate(jobs))
+    running: dict[int, tuple] = {}
+    try:
+        while pending or running:
+            while pending and len(running) < workers:
+                k, j = pending.pop(0)
+                recv, send = ctx.Pipe(duplex=False)
+                proc = ctx.Process(target=_child, args=(send, j["kind"], j["spec"], j.get("case"), j["state_path"], j["label"], queue), daemon=True)
+                proc.start()
+                send.close()
+                running[k] = (proc, recv, j)
+            _drain(queue, frac, report)
+            for k, (proc, recv, j) in list(running.items()):
+                if recv.poll(0.05):
+                    try:
+                        msg = recv.recv()
+                    except EOFError:
+                        msg = ("error", "ChildDied", "worker process ended without a result", None)
+                    proc.join()
+                    del running[k]
+                    if msg[0] != "ok":
+                        raise _job_error(j, msg[1], msg[2], msg[3])
+                    results[k] = msg[1]
+                    frac[j["label"]] = 1.0
+                elif not proc.is_alive() and not recv.poll(0):
+                    del running[k]
+                    raise NumericalError(f"DEM {j['label']}: worker process died (exit code {proc.exitcode})")
+    finally:
+        for proc, _, _ in running.values():
+            proc.kill()
+    return [results[k] for k in range(len(jobs))]
+
+
+def _drain(queue, frac, report) -> None:
+    import queue as Q
+
+    while True:
+        try:
+            _, label, text, f = queue.get(timeout=0.05)
+        except Q.Empty:
+            return
+        frac[label] = f
+        report(label, text)
+
+
+def _run_here(j: dict, cb) -> dict:
+    try:
+        from . import section as SEC
+        from pjreport_dem.engine import Simulation
+
+        if j["kind"] == "geostatic":
+            sim, info = SEC.geostatic(j["spec"], cb)
+            _save_state(sim, j["state_path"])
+            return info
+        return SEC.excavate(Simulation.load(j["state_path"]), j["spec"], j["case"], cb)
+    except NumericalError as exc:
+        raise _job_error(j, type(exc).__name__, exc.message, exc.exit_code) from None
+
+
+def _job_error(j: dict, name: str, message: str, code):
+    text = f"DEM {j['label']}: {message}"
+    if code == 3:
+        return InputError(text)
+    return NumericalError(text, hint="a DEM blow-up: check the microparameters, or lower models.normal_force.dt_factor")
+
+
+# ------------------------------------------------------------------ the model
+class DemNormalForce:
+    id = "dem"
+    version = "0.1.0"
+    title = "DEM plane-strain sections (calibrated discs, Ji, Ni & Barla 2019 section 4.2)"
+    provenance = ("Ji, Ni & Barla (2019) Underground Space 4(4) section 4.2: normal force from calibrated 2D DEM "
+                  "sections (big-particle or bonded-ring lining, overcut, clumps); engine pjreport_dem; stress boundary, "
+                  "rigid-body pipe equilibrium and slurry support of the overcut [reconstruction]")
+    provisional = True
+    Options = Options
+    sensitivity_surrogate = "terzaghi_arching"  # tornado reruns use the analytical backend (DEM reruns too slow)
+
+    def normal_force(self, sections: Sequence[Section], case: InterfaceCase, options: Options,
+                     ctx: RunContext) -> NormalForceResult:
+        from pjreport.cache import default_cache_dir
+
+        cal, source, cal_provisional = load_calibration(options, ctx.project_dir)
+        if cal_provisional:
+            ctx.warn(f"DEM normal force: {source}")
+        friction = getattr(ctx, "interface_friction", None)
+        keys = key_sections(sections)
+        rep = (ctx.trace_indices or (len(sections) - 1,))[0]
+        rep_key = min(keys, key=lambda k: abs(sections[k].chainage_m - sections[rep].chainage_m))
+        jobs_geo, jobs_exc, index = {}, {}, {}
+        cache = ctx.cache
+        state_dir = Path(getattr(cache, "directory", None) or default_cache_dir()) / "dem-states"
+        linings = [(k, options.lining) for k in keys]
+        other = "bonded_ring" if options.lining == "big_particle" else "big_particle"
+        if options.compare_lining and case.state is InterfaceState.SAND:
+            linings.append((rep_key, other))
+        for k, lining in linings:
+            s = sections[k]
+            spec = section_spec(s, options, cal, ctx.seed)
+            mu = friction(s, case) if callable(friction) else 0.5
+            cs = case_spec(spec, case, mu, lining)
+            key_in = {"backend": self.id, "version": self.version, "spec": spec, "case": cs}
+            geo_in = {"backend": self.id, "version": self.version, "spec": spec}
+            from pjreport.cache import cache_key
+
+            gkey = cache_key("dem-geostatic", geo_in)
+            ekey = cache_key("dem-section", key_in)
+            index[(k, lining)] = ekey
+            if ekey in jobs_exc:
+                continue
+            hit = cache.get("dem-section", key_in)
+            if hit is not None:
+                jobs_exc[ekey] = {"result": hit}
+                continue
+            state_path = str(state_dir / gkey[:2] / f"{gkey}.npz")
+            label = f"section x = {s.chainage_m:.1f} m ({case.state.value}, {lining})"
+            jobs_exc[ekey] = {"kind": "excavation", "spec": spec, "case": cs, "state_path": state_path,
+                              "label": label, "key_in": key_in}
+            ginfo = cache.get("dem-geostatic", geo_in) if Path(state_path).exists() else None
+            if ginfo is None and gkey not in jobs_geo:
+                jobs_geo[gkey] = {"kind": "geostatic", "spec": spec, "state_path": state_path,
+                                  "label": f"section x = {s.chainage_m:.1f} m (free field)", "key_in": geo_in}
+            elif ginfo is not None:
+                jobs_exc[ekey]["free_field"] = ginfo
+        geo = list(jobs_geo.values())
+        for j, info in zip(geo, run_jobs(geo, options.workers, ctx.progress)):
+            cache.put("dem-geostatic", j["key_in"], info)
+            for e in jobs_exc.values():
+                if e.get("state_path") == j["state_path"]:
+                    e["free_field"] = info
+        todo = [e for e in jobs_exc.values() if "result" not in e]
+        for e, res in zip(todo, run_jobs(todo, options.workers, ctx.progress)):
+            res["free_field"] = e["free_field"]
+            e["result"] = res
+            cache.put("dem-section", e["key_in"], res)
+        per_key = {k: jobs_exc[index[(k, options.lining)]]["result"] for k in keys}
+        x = np.array([s.chainage_m for s in sections])
+        xk = x[keys]
+        Nk = np.array([per_key[k]["N_per_m"] for k in keys])
+        N = np.interp(x, xk, Nk)
+        details = {name: np.interp(x, xk, [f(per_key[k]) for k in keys]) for name, f in {
+            "contact_arc_deg": lambda r: r["contact_arc_deg"],
+            "sigma_v_free_field_Pa": lambda r: r["free_field"]["sigma_v_axis_Pa"],
+            "K0_free_field": lambda r: r["free_field"]["K0"]}.items()}
+        nearest = {i: keys[int(np.argmin(np.abs(xk - x[i])))] for i in range(len(sections))}
+        modes = [f"DEM ({options.lining}, s = {options.scale:g})" for _ in sections]
+        dists, traces = {}, {}
+        for i in sorted(set(ctx.trace_indices) or {len(sections) - 1}):
+            r = per_key[nearest[i]]
+            th = np.array(r["angle_rad"] + [r["angle_rad"][0] + 2 * np.pi])
+            st = np.array(r["stress_Pa"] + [r["stress_Pa"][0]])
+            dists[i] = {"angle_rad": th, "stress_Pa": st}
+            traces[i] = self.trace(sections[i], case, r, source, options)
+        extra = {"key_indices": keys, "key_results": {int(k): per_key[k] for k in keys}, "calibration": source,
+                 "calibration_provisional": cal_provisional, "options": options.model_dump(mode="json"),
+                 "representative_key": rep_key}
+        if (rep_key, other) in index:
+            extra["lining_comparison"] = {options.lining: per_key[rep_key],
+                                          other: jobs_exc[index[(rep_key, other)]]["result"]}
+        res = NormalForceResult(N, modes, details, traces, dists)
+        res.extra = extra
+        return res
+
+    def trace(self, s: Section, case: InterfaceCase, r: dict, source: str, o: Options) -> Trace:
+        t = Trace(f"Normal force N' by DEM ({case.state.value})", s.chainage_m,
+                  references=["Ji, Ni & Barla (2019) section 4.2", "docs/dem-backend.md"])
+        ff = r["free_field"]
+        t.add("Free-field vertical stress at the axis (DEM)", "sigma'_v", "Love-Weber, circle D/2 at the axis",
+              f"overburden {ff['overburden_axis_Pa'] / 1e3:.1f} kPa, error {ff['free_field_error'] * 100:+.1f} %",
+              ff["sigma_v_axis_Pa"] / 1e3, "kPa")
+        t.add("Lateral coefficient (DEM free field)", "K_0", "sigma'_h / sigma'_v", f"{ff['sigma_h_axis_Pa'] / 1e3:.1f} / {ff['sigma_v_axis_Pa'] / 1e3:.1f} kPa", ff["K0"], "-")
+        t.add("Contact arc", "2 epsilon", "10 deg bins carrying force", f"{r['n_contacts']} soil-pipe contacts", r["contact_arc_deg"], "deg")
+        t.add("Normal force per metre (DEM)", "N'", "sum of the normal forces of the soil-pipe contacts",
+              f"{source}; s = {o.scale:g}, {ff['n_particles']} discs, {o.lining}", r["N_per_m"] / 1e3, "kN/m")
+        return t
+
+
+MODEL = DemNormalForce()

@@ -1,0 +1,469 @@
+"""One plane-strain DEM section around the pipe: free field, excavation, lining, equilibrium.
+
+Plain functions on a JSON-able ``spec`` (geometry, stresses, particles, microparameters;
+built by :mod:`.backend`) and ``case`` (interface state, pipe friction, slurry support,
+lining); SI units, y up, x across the drive, unit thickness. Coordinates: the box is
+``[0, B] x [0, H_m]`` with the pipe centre at ``(B/2, y_c)``; a depth z below the ground
+surface is ``y = z_bot - z``.
+
+Stages (equations in docs/dem-backend.md):
+
+1. **Particles**: the calibrated PSD (diameters 5-20 mm) times the scale factor ``s``;
+   counts from Eq. 2-3 of the paper for the box area at the design porosity; placed
+   without overlap at ``0.8 r`` (random sequential addition), optional 3-disc clumps.
+   In 2D the linear contact ``k_n = E t`` does not depend on the particle size, so the
+   calibrated ``k_n, k_s, mu`` are used unscaled.
+2. **Radius growth** to ``r`` (frictionless, no gravity), then the density is set so that
+   the bulk unit weight of each slice equals the effective unit weight of the ground
+   (groundwater by effective unit weight): ``rho_s = gamma'(z) / (g (1 - n))`` with the
+   measured solid fraction ``1 - n`` of the box.
+3. **Geostatic state**: gravity on, friction ``mu``; a servo top wall at
+   ``q_top = sigma'_v(z_top)`` replaces the cover above ``z_top`` (stress boundary);
+   smooth rigid side walls and floor. Cycled to equilibrium (mean unbalanced force /
+   mean contact force below ``tol``). Check: the vertical stress in a circle of radius
+   D/2 at the pipe axis against ``sigma'_v(z_axis)`` (5 %), and ``K0 = sigma_xx/sigma_yy``.
+4. **Excavation**: discs intersecting the bore circle ``R_b = D/2 + t_oc`` are deleted
+   (whole clumps), keeping the contact springs of the rest; the lining is inserted:
+   ``big_particle`` = one smooth rigid circle of radius D/2 (a 96-sided polygon of
+   walls that carries the interface friction mu_pipe) or ``bonded_ring`` = a ring of
+   discs of diameter = wall thickness, rigid (the paper's unbreakable parallel bonds,
+   radius multiplier 3, strength 1e15, imposed as a rigid body).
+5. **Pipe equilibrium**: the lining moves as a rigid body (no rotation) under the soil
+   force F_s and its net weight ``W - U`` (U buoyancy in water or slurry) by a
+   quasi-static servo ``v = a (F_s + W_net) / (K m dt)`` (K = contact stiffness sum,
+   update every m steps, |v| <= v_max); slurry support of the open overcut by a ring of
+   servo walls at R_b holding ``p' = f_slurry (dp + (gamma_s - gamma_w)(z - z_axis))``
+   (f_slurry = 1 - sand mass fraction; dp the operating margin), so the pipe can float.
+6. **Outputs**: normal force of every pipe contact, binned in 10 deg around the
+   circumference: ``sigma_n(theta) = sum F_n / (R dtheta)`` (theta from the crown,
+   clockwise), ``N' = sum F_n`` (N/m), the contact arc (bins that carry force),
+   mobilised shear, and the strongest contact forces near the pipe (force chains).
+
+Validity: granular, cohesionless ground; plane strain; the particles are ``s`` times the
+real grains, so the overcut (50 mm) is small next to a disc and the excavated boundary
+is ragged at the particle scale; see the convergence study in docs/dem-backend.md.
+"""
+from __future__ import annotations
+
+import math
+import time
+from typing import Callable
+
+import numpy as np
+
+from pjreport_dem.calibration import engine_access as EA
+from pjreport_dem.calibration.psd import PSD
+from pjreport_dem.calibration.specimen import BOTTOM, TOP, add_box_walls, clump_pebbles, place_without_overlap
+from pjreport_dem.engine import MeasurementCircle, Simulation
+from pjreport_dem.engine import state as S
+
+from . import engine_ops as OPS
+
+G = 9.81
+GROW_FROM = 0.8  # placement at 0.8 r, then radius growth
+GROWTH_PRESSURE_FRACTION = 0.25  # growth stops at this fraction of q_top (+ 2 kPa)
+N_SEGMENTS = 96  # big-particle lining polygon
+N_MEMBRANE = 72  # slurry support servo walls
+N_BINS = 36  # 10 deg bins of the normal-stress distribution
+CONTROL_EVERY = 10  # steps between pipe velocity updates
+CHECK_EVERY = 500
+
+Progress = Callable[[str, float], None]
+
+
+def _nothing(label: str, fraction: float) -> None:
+    pass
+
+
+# ------------------------------------------------------------------ stresses of the ground
+def sigma_v_eff(spec: dict, z: float) -> float:
+    """Effective overburden at depth z (Pa): surcharge + sum of gamma' over the slices."""
+    s = spec["surcharge_Pa"]
+    for z0, z1, g in spec["gamma_eff"]:
+        if z > z0:
+            s += g * (min(z, z1) - z0)
+    return s
+
+
+def gamma_eff_at(spec: dict, z: float) -> float:
+    for z0, z1, g in spec["gamma_eff"]:
+        if z0 <= z < z1:
+            return g
+    return spec["gamma_eff"][-1][2]
+
+
+def _timestep(sim, kn: float, factor: float) -> float:
+    P = sim.P
+    free = P.fixed == 0
+    return factor * 0.3 * math.sqrt(float(P.m[free].min()) / kn)
+
+
+def unbalanced_ratio(sim) -> float:
+    """Mean |net force incl. gravity| / mean |contact force| over the free single discs
+    and clumps (0 = static equilibrium)."""
+    P = sim.P
+    gy = sim.prm[S.P_GY]
+    single = (P.body < 0) & (P.fixed == 0)
+    net = np.hypot(P.fx[single], P.fy[single] + P.m[single] * gy)
+    c = sim.contacts()
+    if len(c["fx"]) == 0:
+        return math.inf
+    parts = [net]
+    if sim.CL.shape[0]:
+        CL = sim.CL
+        parts.append(np.hypot(CL[:, S.C_FX], CL[:, S.C_FY] + CL[:, S.C_M] * gy))
+    mean_contact = float(np.hypot(c["fx"], c["fy"]).mean())
+    return float(np.concatenate(parts).mean()) / mean_contact if mean_contact > 0 else math.inf
+
+
+# ------------------------------------------------------------------ stage 1-3: free field
+def geostatic(spec: dict, progress: Progress = _nothing) -> tuple[Simulation, dict]:
+    """Generate the box and bring it to geostatic equilibrium. Returns (sim, info)."""
+    t0 = time.perf_counter()
+    rng = np.random.default_rng([int(spec["seed"]), 0x8D])
+    B, Hm = spec["width_m"], spec["z_bot_m"] - spec["z_top_m"]
+    m = spec["micro"]
+    psd = PSD(tuple(spec["psd_fractions"]), tuple(e * spec["scale"] for e in spec["psd_edges_m"]))
+    r = psd.sample_radii(B * Hm, spec["design_porosity"], rng)
+    progress("placing discs", 0.0)
+    xy = place_without_overlap(r * GROW_FROM, B, Hm, rng)
+    sim = Simulation(kn=m["kn"], ks=m["ks"], mu=0.0, gravity=(0.0, 0.0), local_damping=m["damping"])
+    nclump = int(round(spec["clump_fraction"] * len(r)))
+    is_clump = np.zeros(len(r), bool)
+    is_clump[rng.permutation(len(r))[:nclump]] = True
+    rho0 = 2000.0
+    sim.add_discs(xy[~is_clump, 0], xy[~is_clump, 1], r[~is_clump] * GROW_FROM, density=rho0)
+    for i in np.flatnonzero(is_clump):
+        px, py, pr = clump_pebbles(xy[i, 0], xy[i, 1], r[i] * GROW_FROM, rng.uniform(0, 2 * math.pi))
+        sim.add_clump(px, py, pr, density=rho0)
+    add_box_walls(sim, B, Hm)
+    sim.set_dt(_timestep(sim, m["kn"], spec["dt_factor"]))
+    progress("radius growth", 0.05)
+    steps = grow_to_pressure(sim, 1.0 / GROW_FROM, GROWTH_PRESSURE_FRACTION * sigma_v_eff(spec, spec["z_top_m"]) + 2e3)
+
+    # ---- effective unit weight through the density
+    P = sim.P
+    solid = float(np.sum(np.pi * P.r[P.body < 0] ** 2))
+    for c in range(sim.CL.shape[0]):
+        from pjreport_dem.engine.clumps import union_properties
+
+        mem = np.flatnonzero(P.body == c)
+        solid += union_properties(P.x[mem], P.y[mem], P.r[mem], 1.0)[0]
+    phi_s = solid / (B * Hm)
+    z = spec["z_bot_m"] - P.y
+    rho = np.array([gamma_eff_at(spec, zi) for zi in z]) / (G * phi_s)
+    OPS.set_density(sim, rho)
+    EA.set_contact_properties(sim, m["kn"], m["ks"], m["mu"], walls_mu=0.0)
+    sim.prm[S.P_GY] = -G
+    q_top = sigma_v_eff(spec, spec["z_top_m"])
+    EA.set_wall_servo(sim, TOP, q_top, vmax=0.2, gain=0.5)
+    sim.set_dt(_timestep(sim, m["kn"], spec["dt_factor"]))
+    steps += _settle(sim, spec, progress, "geostatic equilibrium", 0.1, 0.9, spec["max_steps_geostatic"],
+                     extra=BoxBalance(spec))
+    info = free_field(sim, spec)
+    info["top_wall_stress_Pa"] = sim.wall_stress(TOP)
+    info["floor_stress_Pa"] = sim.wall_stress(BOTTOM)
+    info["floor_overburden_Pa"] = sigma_v_eff(spec, spec["z_bot_m"])
+    info.update({"n_particles": int(sim.n_particles), "n_clumps": int(sim.CL.shape[0]),
+                 "solid_fraction": phi_s, "q_top_Pa": q_top, "steps": int(steps),
+                 "dt_s": sim.dt, "seconds": time.perf_counter() - t0,
+                 "mean_diameter_m": float(2 * r.mean())})
+    progress("geostatic equilibrium", 1.0)
+    return sim, info
+
+
+def grow_to_pressure(sim, max_factor: float, pressure: float, increment: float = 0.01, steps: int = 100) -> int:
+    """Grow all radii in steps of ``increment`` (relative) up to ``max_factor`` times the
+    start, stopping early when the *settled* mean stress on the four box walls exceeds
+    ``pressure`` (Pa): a dense packing without a large locked-in stress. Returns the steps."""
+    f, done = 1.0, 0
+    while f < max_factor * (1 - 1e-12):
+        step = min(1.0 + increment, max_factor / f)
+        EA.scale_radii(sim, step)
+        f *= step
+        EA.run(sim, steps)
+        done += steps
+        if np.mean([sim.wall_stress(w) for w in range(4)]) >= pressure:
+            EA.run(sim, 10 * steps)  # settle, then judge again
+            done += 10 * steps
+            if np.mean([sim.wall_stress(w) for w in range(4)]) >= pressure:
+                break
+    EA.run(sim, 10 * steps)
+    return done + 10 * steps
+
+
+def _settle(sim, spec, progress, label, f0, f1, max_steps, extra=None) -> int:
+    """Cycle until the unbalanced-force ratio is below ``tol`` (and ``extra()`` is true)."""
+    done, tol = 0, spec["tol"]
+    min_steps = spec["min_steps"]
+    while done < max_steps:
+        if extra is not None:
+            extra.run(sim, CHECK_EVERY)
+        else:
+            EA.run(sim, CHECK_EVERY)
+        done += CHECK_EVERY
+        ratio = unbalanced_ratio(sim)
+        progress(f"{label} (ratio {ratio:.1e})", f0 + (f1 - f0) * min(1.0, done / max_steps))
+        if done >= min_steps and ratio < tol and (extra is None or extra.balanced()):
+            break
+    return done
+
+
+def rect_stress(sim, x0: float, x1: float, y0: float, y1: float) -> np.ndarray:
+    """Love-Weber stress (compression positive) in the rectangle [x0, x1] x [y0, y1]:
+    ``sigma = (1/A) sum_c f (x) l * (fraction of the branch inside)`` (branch clipped to
+    the rectangle, so a cut through it counts exactly; disc-disc contacts only)."""
+    P = sim.P
+    c = sim.contacts()
+    xi, yi, xj, yj = P.x[c["i"]], P.y[c["i"]], P.x[c["j"]], P.y[c["j"]]
+    dx, dy = xi - xj, yi - yj
+    t0, t1 = np.zeros_like(dx), np.ones_like(dx)
+    for p, q in ((-dx, xj - x0), (dx, x1 - xj), (-dy, yj - y0), (dy, y1 - yj)):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = q / p
+        t0 = np.where(p < 0, np.maximum(t0, t), t0)
+        t1 = np.where(p > 0, np.minimum(t1, t), t1)
+        t1 = np.where((p == 0) & (q < 0), -1.0, t1)
+    frac = np.clip(t1 - t0, 0.0, 1.0)
+    fx, fy = c["fx"] * frac, c["fy"] * frac
+    A = (x1 - x0) * (y1 - y0)
+    s = np.array([[np.sum(fx * dx), np.sum(fx * dy)], [np.sum(fy * dx), np.sum(fy * dy)]]) / A
+    return 0.5 * (s + s.T)
+
+
+def free_field(sim, spec: dict) -> dict:
+    """Vertical stress and K0 before excavation in a D high band over the middle 3 D of
+    the box (Love-Weber, :func:`rect_stress`) at the crown, axis and invert depths, and in
+    a circle of radius D/2 at the axis, against the effective overburden."""
+    D = spec["D_m"]
+    xc = 0.5 * spec["width_m"]
+    half = min(1.5 * D, 0.5 * spec["width_m"] - 0.5 * D)
+    z_axis = spec["cover_m"] + 0.5 * D
+    rows = []
+    for dz in (-1.0, 0.0, 1.0):
+        z = z_axis + dz * D
+        y = spec["z_bot_m"] - z
+        if y - 0.5 * D < 0 or z - 0.5 * D < spec["z_top_m"]:
+            continue
+        st = rect_stress(sim, xc - half, xc + half, y - 0.5 * D, y + 0.5 * D)
+        target = sigma_v_eff(spec, z)
+        rows.append({"depth_m": z, "sigma_v_Pa": float(st[1, 1]), "sigma_h_Pa": float(st[0, 0]),
+                     "overburden_Pa": target, "error": float(st[1, 1] / target - 1.0),
+                     "K0": float(st[0, 0] / st[1, 1])})
+    axis = next(r for r in rows if abs(r["depth_m"] - z_axis) < 1e-9)
+    circ = sim.measure(MeasurementCircle(xc, spec["z_bot_m"] - z_axis, 0.5 * D))["stress"]
+    return {"profile": rows, "sigma_v_axis_Pa": axis["sigma_v_Pa"], "sigma_h_axis_Pa": axis["sigma_h_Pa"],
+            "overburden_axis_Pa": axis["overburden_Pa"], "free_field_error": axis["error"], "K0": axis["K0"],
+            "circle_sigma_v_Pa": float(circ[1, 1]), "circle_sigma_h_Pa": float(circ[0, 0])}
+
+
+class BoxBalance:
+    """Geostatic convergence: top wall at its target and the floor carrying the weight."""
+
+    def __init__(self, spec: dict):
+        self.q = sigma_v_eff(spec, spec["z_top_m"])
+        self.floor = sigma_v_eff(spec, spec["z_bot_m"])
+
+    def run(self, sim, n: int) -> None:
+        EA.run(sim, n)
+        self.top_err = abs(sim.wall_stress(TOP) - self.q) / self.floor
+        self.floor_err = abs(sim.wall_stress(BOTTOM) / self.floor - 1.0)
+
+    def balanced(self) -> bool:
+        return self.top_err < 0.01 and self.floor_err < 0.01
+
+
+# ------------------------------------------------------------------ stage 4-6: excavation
+class PipeControl:
+    """The lining as a damped rigid body (translation only) under the soil force and its
+    net weight: every ``CONTROL_EVERY`` steps ``v += (F - alpha |F| sgn v) / M dt_u`` with
+    ``F = F_soil + (0, -(W - U))``, ``dt_u = CONTROL_EVERY dt`` and the mass
+    ``M = max(W/g, 1.5 K dt_u^2)`` (scaled up where needed for stability, K = contact
+    stiffness sum; the equilibrium is what counts, not the dynamics)."""
+
+    def __init__(self, sim, spec, case, walls: list[int], ring: np.ndarray | None, net_weight: float):
+        self.walls, self.ring, self.net_weight = walls, ring, net_weight
+        self.kn = spec["micro"]["kn"]
+        self.alpha = spec["micro"]["damping"]
+        self.mass = spec["pipe_weight_N_per_m"] / G
+        self.vmax = 0.5
+        self.v = np.zeros(2)
+        self.force = np.zeros(2)
+
+    def soil_force(self, sim) -> tuple[np.ndarray, int]:
+        if self.ring is None:
+            f = sim.W[self.walls][:, [S.W_FX, S.W_FY]].sum(axis=0)
+            nc = int(np.isin(sim.wall_contacts()["wall"], self.walls).sum())
+        else:
+            idx = sim.index_of(self.ring)
+            f = np.array([sim.P.fx[idx].sum(), sim.P.fy[idx].sum()])
+            c = sim.contacts()
+            ring = np.zeros(sim.n_particles, bool)
+            ring[idx] = True
+            nc = int((ring[c["i"]] ^ ring[c["j"]]).sum())
+        return f, nc
+
+    def run(self, sim, n_steps: int) -> None:
+        done = 0
+        while done < n_steps:
+            k = min(CONTROL_EVERY, n_steps - done)
+            EA.run(sim, k)
+            done += k
+            f, nc = self.soil_force(sim)
+            self.force = f
+            net = f + np.array([0.0, -self.net_weight])
+            dtu = k * sim.dt
+            M = max(self.mass, 1.5 * max(nc, 1) * self.kn * dtu * dtu)
+            net = net - self.alpha * np.abs(net) * np.sign(self.v)
+            v = self.v + net / M * dtu
+            sp = float(np.hypot(*v))
+            if sp > self.vmax:
+                v *= self.vmax / sp
+            self.v = v
+            if self.ring is None:
+                sim.W[self.walls, S.W_VX] = v[0]
+                sim.W[self.walls, S.W_VY] = v[1]
+            else:
+                OPS.set_velocity(sim, self.ring, v[0], v[1])
+
+    def balanced(self) -> bool:
+        net = self.force + np.array([0.0, -self.net_weight])
+        scale = max(abs(self.net_weight), float(np.hypot(*self.force)), 1e3)
+        return float(np.hypot(*net)) < 0.02 * scale
+
+
+def _circle_walls(sim, xc, yc, R, n, **kw) -> list[int]:
+    """A closed polygon of ``n`` walls on radius R, walked clockwise (particles outside)."""
+    ang = np.linspace(0.0, 2 * np.pi, n + 1)
+    pts = np.c_[xc + R * np.cos(-ang), yc + R * np.sin(-ang)]
+    return [sim.add_wall(tuple(pts[k]), tuple(pts[k + 1]), **kw) for k in range(n)]
+
+
+def excavate(sim, spec: dict, case: dict, progress: Progress = _nothing) -> dict:
+    """Excavate, line, support and equilibrate one geostatic section (``sim`` is changed)."""
+    t0 = time.perf_counter()
+    D, t_oc = spec["D_m"], spec["overcut_m"]
+    Rp, Rb = 0.5 * D, 0.5 * D + t_oc
+    xc = 0.5 * spec["width_m"]
+    z_axis = spec["cover_m"] + 0.5 * D
+    yc = spec["z_bot_m"] - z_axis
+    m = spec["micro"]
+    P = sim.P
+    d = np.hypot(P.x - xc, P.y - yc)
+    removed = OPS.remove_particles(sim, d - P.r < Rb)
+    walls, ring = [], None
+    if case["lining"] == "big_particle":
+        walls = _circle_walls(sim, xc, yc, Rp, N_SEGMENTS, kind="velocity", velocity=(0.0, 0.0),
+                              mu=case["mu_pipe"], gamma_n=0.0, gamma_t=0.0)
+    else:
+        rl = 0.5 * spec["wall_thickness_m"]
+        rc = Rp - rl
+        n = int(math.floor(math.pi * rc / rl / 1.001))
+        th = np.arange(n) * 2 * math.pi / n
+        ring = sim.add_discs(xc + rc * np.cos(th), yc + rc * np.sin(th), rl, density=2500.0,
+                             fixed=True, fix_rotation=True)
+    membrane = []
+    support = case["support_fraction"] * spec["slurry_support_Pa"]
+    if support > 0:
+        ang = np.linspace(0.0, 2 * np.pi, N_MEMBRANE + 1)
+        for k in range(N_MEMBRANE):
+            a0, a1 = -ang[k], -ang[k + 1]
+            zm = z_axis - Rb * math.sin(0.5 * (a0 + a1))
+            p = case["support_fraction"] * max(0.0, spec["slurry_support_Pa"] + spec["slurry_gradient_N_per_m3"] * (zm - z_axis))
+            membrane.append(sim.add_wall((xc + Rb * math.cos(a0), yc + Rb * math.sin(a0)),
+                                         (xc + Rb * math.cos(a1), yc + Rb * math.sin(a1)),
+                                         kind="servo", target_stress=p, vmax=0.05, gain=0.5, mu=0.0))
+    net_weight = spec["pipe_weight_N_per_m"] - case["buoyancy_N_per_m"]
+    ctl = PipeControl(sim, spec, case, walls, ring, net_weight)
+    sim.set_dt(_timestep(sim, m["kn"], spec["dt_factor"]))
+    steps = _settle(sim, spec, progress, "excavation: equilibrium", 0.0, 0.95, spec["max_steps_excavation"], extra=ctl)
+    out = pipe_contacts(sim, spec, ctl)
+    out.update({"removed": removed, "steps": steps, "seconds": time.perf_counter() - t0,
+                "pipe_displacement_m": _pipe_displacement(sim, walls, ring, xc, yc, Rp),
+                "net_weight_N_per_m": net_weight, "support_Pa": support,
+                "unbalanced_ratio": unbalanced_ratio(sim), "chains": force_chains(sim, xc, yc, D, walls, ring)})
+    progress("excavation: equilibrium", 1.0)
+    return out
+
+
+def _pipe_displacement(sim, walls, ring, xc, yc, Rp) -> list[float]:
+    if ring is None:
+        p0, _ = sim.wall_points(walls[0])
+        return [float(p0[0] - (xc + Rp)), float(p0[1] - yc)]
+    idx = sim.index_of(ring)
+    return [float(sim.P.x[idx].mean() - xc), float(sim.P.y[idx].mean() - yc)]
+
+
+def _centre(sim, walls, ring, xc, yc, Rp):
+    dx, dy = _pipe_displacement(sim, walls, ring, xc, yc, Rp)
+    return xc + dx, yc + dy
+
+
+def pipe_contacts(sim, spec: dict, ctl: PipeControl) -> dict:
+    """Normal force of every soil-pipe contact -> sigma_n(theta), N', contact arc."""
+    Rp = 0.5 * spec["D_m"]
+    xc0, yc0 = 0.5 * spec["width_m"], spec["z_bot_m"] - spec["cover_m"] - Rp
+    xc, yc = _centre(sim, ctl.walls, ctl.ring, xc0, yc0, Rp)
+    if ctl.ring is None:
+        wc = sim.wall_contacts()
+        sel = np.isin(wc["wall"], ctl.walls)
+        i = wc["i"][sel]
+        px, py = sim.P.x[i], sim.P.y[i]
+        fx, fy = -wc["fx"][sel], -wc["fy"][sel]  # force on the pipe
+    else:
+        idx = sim.index_of(ctl.ring)
+        ring = np.zeros(sim.n_particles, bool)
+        ring[idx] = True
+        c = sim.contacts()
+        a, b = ring[c["i"]], ring[c["j"]]
+        sel = a ^ b
+        # force on the ring disc: +f if the ring disc is i, -f if it is j
+        sgn = np.where(a[sel], 1.0, -1.0)
+        fx, fy = c["fx"][sel] * sgn, c["fy"][sel] * sgn
+        px, py = c["xc"][sel], c["yc"][sel]
+    ex, ey = px - xc, py - yc
+    rr = np.hypot(ex, ey)
+    ex, ey = ex / rr, ey / rr
+    fn = -(fx * ex + fy * ey)  # compression on the pipe: force points inward
+    ft = np.abs(-fx * ey + fy * ex)
+    theta = np.mod(np.arctan2(ex, ey), 2 * np.pi)  # from the crown, clockwise
+    edges = np.linspace(0.0, 2 * np.pi, N_BINS + 1)
+    k = np.minimum((theta / (2 * np.pi) * N_BINS).astype(int), N_BINS - 1)
+    Fn = np.bincount(k, weights=np.maximum(fn, 0.0), minlength=N_BINS)
+    dth = 2 * np.pi / N_BINS
+    return {"N_per_m": float(np.maximum(fn, 0.0).sum()), "shear_N_per_m": float(ft.sum()),
+            "n_contacts": int(len(fn)),
+            "angle_rad": (0.5 * (edges[:-1] + edges[1:])).tolist(),
+            "stress_Pa": (Fn / (Rp * dth)).tolist(),
+            "contact_arc_deg": float(np.count_nonzero(Fn > 0) * 360.0 / N_BINS),
+            "soil_force_on_pipe_N_per_m": [float(fx.sum()), float(fy.sum())]}
+
+
+def force_chains(sim, xc, yc, D, walls, ring, window: float = 1.6, limit: int = 2500) -> dict:
+    """Discs and the strongest contact forces within ``window`` D of the pipe centre
+    (coordinates relative to the pipe centre, mm and N rounded) for the picture."""
+    P = sim.P
+    c = sim.contacts()
+    f = np.hypot(c["fx"], c["fy"])
+    x1, y1, x2, y2 = P.x[c["i"]] - xc, P.y[c["i"]] - yc, P.x[c["j"]] - xc, P.y[c["j"]] - yc
+    h = window * D
+    inside = (np.abs(x1) < h) & (np.abs(y1) < h)
+    strong = inside & (f > (f[inside].mean() if inside.any() else 0.0))
+    order = np.argsort(-f[strong])[:limit]
+    sel = np.flatnonzero(strong)[order]
+    disc = (np.abs(P.x - xc) < h) & (np.abs(P.y - yc) < h)
+    rnd = lambda a, k=3: np.round(a, k).tolist()  # noqa: E731
+    return {"window_m": h, "lines": [rnd(x1[sel]), rnd(y1[sel]), rnd(x2[sel]), rnd(y2[sel]), rnd(f[sel], 0)],
+            "discs": [rnd(P.x[disc] - xc), rnd(P.y[disc] - yc), rnd(P.r[disc])],
+            "pipe_radius_m": 0.5 * D}
+
+
+def run_section(spec: dict, case: dict, progress: Progress = _nothing, state=None) -> dict:
+    """Geostatic (or the given ``state`` = (sim, info)) + excavation; returns plain data."""
+    if state is None:
+        sim, info = geostatic(spec, progress)
+    else:
+        sim, info = state
+    out = excavate(sim, spec, case, progress)
+    out["free_field"] = info
+    return out
