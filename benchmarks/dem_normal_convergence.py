@@ -71,19 +71,26 @@ def main() -> None:
         return row
 
     rows = [one(sc, p.seed + k) for sc in a.scales for k in range(a.seeds)]
-    boundary = [one(a.boundary_scale, p.seed, top_cover_D=None)]
+    boundary = [one(a.boundary_scale, p.seed + k, top_cover_D=None) for k in range(a.seeds)]
     by = {}
     for r in rows:
         by.setdefault(r["scale"], []).append(r["N_kN_per_m"])
     mean = {sc: sum(v) / len(v) for sc, v in by.items()}
+    spread = {sc: (max(v) - min(v)) / (sum(v) / len(v)) for sc, v in by.items()}
     finest = sorted(mean)[:2]
     change = abs(mean[finest[0]] - mean[finest[1]]) / mean[finest[0]]
-    ref = next(r for r in rows if r["scale"] == a.boundary_scale)
+    def avg(rs, k):
+        return sum(r[k] for r in rs) / len(rs)
+
+    ref = [r for r in rows if r["scale"] == a.boundary_scale]
+    keys = ("N_kN_per_m", "sigma_v_axis_kPa", "K0", "n_particles", "total_s", "free_field_error")
     out = {"project": Path(a.project).name, "chainage_m": s.chainage_m, "case": "sand", "mu_pipe": mu,
            "calibration": source, "rows": rows, "mean_N_kN_per_m": {str(k): v for k, v in mean.items()},
+           "seed_spread": {str(k): v for k, v in spread.items()},
            "two_finest": finest, "change_between_two_finest": change, "below_10_percent": change < 0.10,
-           "stress_boundary": {"stress_boundary": {k: ref[k] for k in ("N_kN_per_m", "sigma_v_axis_kPa", "K0", "n_particles", "total_s")},
-                               "full_cover": {k: boundary[0][k] for k in ("N_kN_per_m", "sigma_v_axis_kPa", "K0", "n_particles", "total_s")}},
+           "stress_boundary": {"scale": a.boundary_scale, "seeds": a.seeds,
+                               "stress_boundary": {k: avg(ref, k) for k in keys},
+                               "full_cover": {k: avg(boundary, k) for k in keys}},
            "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
     Path(a.json).parent.mkdir(parents=True, exist_ok=True)

@@ -4,7 +4,8 @@ Key = sha256 of the canonical JSON of ``{"namespace", "schema", **key_inputs}``;
 caller puts its solver id and version into ``key_inputs`` (the explicit, reviewable
 invalidation rule). Entries are JSON files ``<dir>/<key[:2]>/<key>.json`` written to
 a temporary file and renamed, so concurrent builds never see a half-written entry;
-an entry that fails to parse or whose embedded key differs is treated as a miss and
+an entry that fails to parse, whose embedded key differs or whose value no longer
+matches its embedded sha256 (a corrupt or edited entry) is treated as a miss and
 recomputed. Location: ``PJREPORT_CACHE_DIR`` or the user cache directory.
 """
 from __future__ import annotations
@@ -16,7 +17,7 @@ import tempfile
 from pathlib import Path
 from typing import Any, Mapping
 
-CACHE_SCHEMA = 1
+CACHE_SCHEMA = 2  # 2: entries carry the sha256 of their value
 
 
 def default_cache_dir() -> Path:
@@ -40,6 +41,10 @@ def _jsonable(obj: Any):
     if isinstance(obj, (np.floating, np.integer)):
         return obj.item()
     raise TypeError(f"cannot hash {type(obj).__name__} into a cache key")
+
+
+def _digest(value: Any) -> str:
+    return hashlib.sha256(_canonical(value).encode()).hexdigest()
 
 
 def cache_key(namespace: str, key_inputs: Mapping[str, Any]) -> str:
@@ -66,6 +71,8 @@ class DiskCache:
             entry = json.loads(path.read_text())
             if entry.get("key") != key or "value" not in entry:
                 raise ValueError("key mismatch")
+            if entry.get("sha256") != _digest(entry["value"]):
+                raise ValueError("value does not match its checksum")
         except FileNotFoundError:
             self.misses.append(key)
             return None
@@ -82,7 +89,7 @@ class DiskCache:
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".json")
         try:
             with os.fdopen(fd, "w") as fh:
-                fh.write(_canonical({"key": key, "namespace": namespace, "value": value}))
+                fh.write(_canonical({"key": key, "namespace": namespace, "sha256": _digest(value), "value": value}))
             os.replace(tmp, path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)

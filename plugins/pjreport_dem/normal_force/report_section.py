@@ -1,2 +1,237 @@
-"""Report section of the DEM normal-force backend (placeholder, filled in below)."""
+"""Report section of the DEM normal-force backend: DEM against the analytical backend.
+
+Shown when the project selects ``[models] normal_force = { id = "dem", ... }``. Contents:
+
+* the key sections (chainage, cover, N' per envelope, contact arc, free-field check
+  ``sigma'_v`` against the overburden and K0);
+* DEM and the analytical backend (``terzaghi_arching``, default options, run here on the
+  same sections) side by side per envelope: N' and the friction per metre
+  ``f = k_alpha mu N'`` averaged over the drive (``integral f dx / L``), and the
+  published band (``[validation] friction_band``, else Shenyang 24.6-50 kN/m,
+  Hindawi 2020 Tables 1 and 3) with the statement whether it lies between the lower and
+  the upper envelope;
+* the two lining models (big particle / bonded ring) compared at one section;
+* a polar plot of the normal stress and a picture of the force chains.
+"""
+from __future__ import annotations
+
+import base64
+import io
+import math
+
+import numpy as np
+from markupsafe import Markup, escape
+
 from pjreport import hookimpl
+from pjreport.contracts import InterfaceCase, InterfaceState, NoOptions, RunContext
+
+SHENYANG_BAND = {"label": "Shenyang slurry drive, measured average friction", "low_kN_per_m": 24.6,
+                 "high_kN_per_m": 50.0, "source": "Hindawi Adv. Civ. Eng. 2020, art. 6594306, Tables 1 and 3"}
+ANALYTICAL = "terzaghi_arching"
+
+
+def _band(loaded) -> dict:
+    section = getattr(loaded.model, "validation", None)
+    if section is not None and getattr(section, "friction_band", None):
+        from pjreport_loop_sections.friction_band import read_band
+
+        rows, _ = read_band(loaded.directory / section.friction_band)
+        return next(r for r in rows if r["kind"] == "measured")
+    return SHENYANG_BAND
+
+
+def analytical_normal(outcome, registry, seed: int, project_dir: str) -> dict[str, np.ndarray] | None:
+    """N' (N/m) per envelope from the analytical backend with its default options."""
+    model = registry.models["normal_force"].get(ANALYTICAL)
+    if model is None:
+        return None
+    ctx = RunContext(seed=seed, cache=_NoCache(), project_dir=project_dir)
+    out = {}
+    for name, env in outcome.envelopes.items():
+        case = InterfaceCase(InterfaceState(env["interface"]), env["sand_mass_fraction"])
+        out[name] = np.asarray(model.normal_force(outcome.sections, case, model.Options(), ctx).N_per_m, float)
+    return out
+
+
+class _NoCache:
+    def get(self, namespace, key_inputs):
+        return None
+
+    def put(self, namespace, key_inputs, value):
+        pass
+
+
+def friction_rows(outcome, N: dict[str, np.ndarray], band: dict) -> list[dict]:
+    x = outcome.stations_m
+    L = float(x[-1] - x[0]) or 1.0
+    k = np.asarray(outcome.deviation.factor, float)
+    rows = []
+    for name, env in outcome.envelopes.items():
+        f = k * env["mu"] * N[name]
+        mean = float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(x)) / L) if len(x) > 1 else float(f[0])
+        rows.append({"name": name, "interface": env["interface"], "mu": float(np.mean(env["mu"])),
+                     "N": float(np.mean(N[name])) / 1e3, "f": mean / 1e3})
+    return rows
+
+
+def between(rows: list[dict], band: dict) -> tuple[bool, str]:
+    f = {r["name"]: r["f"] for r in rows}
+    lo, hi = f.get("lower", math.nan), f.get("upper", math.nan)
+    ok = lo <= band["low_kN_per_m"] and band["high_kN_per_m"] <= hi
+    return ok, (f"the band {band['low_kN_per_m']:g}-{band['high_kN_per_m']:g} kN/m "
+                f"{'lies' if ok else 'does not lie'} between the lower ({lo:.1f} kN/m) and the upper ({hi:.1f} kN/m) envelope")
+
+
+def _png(fig) -> Markup:
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=150, metadata={"Software": None}, bbox_inches="tight")
+    plt.close(fig)
+    return Markup(f'<img alt="force chains" style="width: 100%" src="data:image/png;base64,{base64.b64encode(buf.getvalue()).decode()}">')
+
+
+def chain_figure(results: list[tuple[str, dict]]) -> Markup:
+    """Discs (grey) and the contact forces above the mean (line width ~ force) near the pipe."""
+    from matplotlib.collections import LineCollection, PatchCollection
+    from matplotlib.patches import Circle
+
+    from pjreport.figures import pyplot
+
+    plt = pyplot()
+    fig, axes = plt.subplots(1, len(results), figsize=(3.4 * len(results), 3.5), squeeze=False)
+    for ax, (title, r) in zip(axes[0], results):
+        ch = r["chains"]
+        x, y, rad = (np.asarray(v) for v in ch["discs"])
+        ax.add_collection(PatchCollection([Circle((a, b), c) for a, b, c in zip(x, y, rad)],
+                                          facecolor="#e4e4e4", edgecolor="#bbbbbb", linewidths=0.2))
+        x1, y1, x2, y2, f = (np.asarray(v) for v in ch["lines"])
+        if f.size:
+            lw = 0.3 + 2.7 * f / f.max()
+            ax.add_collection(LineCollection(np.stack([np.c_[x1, y1], np.c_[x2, y2]], axis=1), linewidths=lw, colors="#b03a2e"))
+        ax.add_patch(Circle((0, 0), ch["pipe_radius_m"], facecolor="none", edgecolor="#1f5fa8", lw=1.2))
+        h = ch["window_m"]
+        ax.set_xlim(-h, h)
+        ax.set_ylim(-h, h)
+        ax.set_aspect("equal")
+        ax.grid(False)
+        ax.set_title(title, fontsize=8)
+        ax.set_xlabel("x [m]")
+    axes[0][0].set_ylabel("y [m] (pipe centre = 0)")
+    return _png(fig)
+
+
+def polar_figure(curves: list[tuple[str, dict, str, str]]) -> Markup:
+    from pjreport.figures import pyplot, svg_of
+
+    plt = pyplot()
+    fig = plt.figure(figsize=(3.6, 3.6))
+    ax = fig.add_subplot(projection="polar")
+    ax.set_theta_zero_location("N")
+    ax.set_theta_direction(-1)
+    for label, r, color, style in curves:
+        th = np.array(r["angle_rad"] + [r["angle_rad"][0] + 2 * np.pi])
+        st = np.array(r["stress_Pa"] + [r["stress_Pa"][0]]) / 1e3
+        ax.plot(th, st, color=color, lw=1.1, ls=style, label=label)
+    ax.set_title("DEM normal stress on the pipe [kPa] (0 deg = crown)", fontsize=8)
+    ax.legend(fontsize=6, loc="lower left", bbox_to_anchor=(-0.2, -0.2))
+    return svg_of(fig)
+
+
+def _num(v, d=1) -> str:
+    return f"{v:,.{d}f}"
+
+
+class DemNormalSection:
+    id = "dem_normal_force"
+    version = "0.1.0"
+    title = "DEM normal force: sections, validation against the analytical backend and the published band"
+    provenance = "pjreport_dem.normal_force (Ji, Ni & Barla 2019 section 4.2); band: Hindawi 2020 Tables 1 and 3"
+    provisional = True
+    Options = NoOptions
+    order = 45
+
+    def render(self, ctx):
+        outcome, loaded, registry = ctx["outcome"], ctx["loaded"], ctx["registry"]
+        if outcome.normal.get("backend") != "dem":
+            return None
+        res = outcome.normal["results"]
+        ex = {name: getattr(r, "extra", {}) for name, r in res.items()}
+        if not all("key_results" in e for e in ex.values()):
+            return None
+        first = ex["upper"]
+        o = first["options"]
+        keys = first["key_indices"]
+        band = _band(loaded)
+        dem_rows = friction_rows(outcome, outcome.normal["by_envelope"], band)
+        ana = analytical_normal(outcome, registry, loaded.model.seed, str(loaded.directory))
+        ana_rows = friction_rows(outcome, ana, band) if ana else []
+        dem_ok, dem_text = between(dem_rows, band)
+        ana_ok, ana_text = between(ana_rows, band) if ana_rows else (False, "")
+        rep = first["representative_key"]
+        ff = first["key_results"][rep]["free_field"]
+        h = []
+        h.append(f"<p>Normal force N' around the pipe from plane-strain DEM sections (backend <code>dem</code> "
+                 f"{escape(registry.models['normal_force']['dem'].version)}): discs {o['scale']:g} times the calibrated "
+                 f"grains ({ff['n_particles']:,} discs, mean diameter {ff['mean_diameter_m'] * 1e3:.0f} mm), box "
+                 f"{o['width_D']:g} D wide to {o['depth_below_invert_D']:g} D below the invert, "
+                 + ("the full cover" if o["top_cover_D"] is None else f"a servo stress boundary {o['top_cover_D']:g} D above the crown")
+                 + f", lining <i>{escape(o['lining'])}</i>. Microparameters: {escape(first['calibration'])}"
+                 + (" <b>(provisional)</b>" if first["calibration_provisional"] else "") + ".</p>")
+        h.append('<table class="data"><thead><tr><th>chainage [m]</th><th>cover [m]</th><th>N\' upper [kN/m]</th>'
+                 "<th>N' best [kN/m]</th><th>N' lower [kN/m]</th><th>contact arc upper / best / lower [deg]</th>"
+                 "<th>free field: sigma'_v / overburden [kPa]</th><th>K0</th></tr></thead><tbody>")
+        for k in keys:
+            rs = {n: ex[n]["key_results"][k] for n in ("upper", "best", "lower")}
+            f0 = rs["upper"]["free_field"]
+            s = outcome.sections[k]
+            h.append(f"<tr><td>{s.chainage_m:.1f}</td><td>{s.cover_m:.2f}</td>"
+                     + "".join(f"<td>{rs[n]['N_per_m'] / 1e3:.1f}</td>" for n in ("upper", "best", "lower"))
+                     + "<td>" + " / ".join(f"{rs[n]['contact_arc_deg']:.0f}" for n in ("upper", "best", "lower")) + "</td>"
+                     f"<td>{f0['sigma_v_axis_Pa'] / 1e3:.1f} / {f0['overburden_axis_Pa'] / 1e3:.1f} ({f0['free_field_error'] * 100:+.1f} %)</td>"
+                     f"<td>{f0['K0']:.2f}</td></tr>")
+        h.append("</tbody></table><p class=\"small\">N'(x) is interpolated linearly between these key sections "
+                 "(start, end, and where cover gradient, slope, ground, water, machine or overcut change).</p>")
+        h.append(f"<p>DEM and the analytical backend (<code>{ANALYTICAL}</code>, default options) side by side, with the "
+                 f"published band <b>{escape(band['label'])}</b> {band['low_kN_per_m']:g}-{band['high_kN_per_m']:g} kN/m "
+                 f"({escape(band['source'])}). Friction per metre f = k<sub>α</sub> μ N', averaged over the drive.</p>")
+        h.append('<table class="data" id="dem-vs-analytical"><thead><tr><th>envelope</th><th>interface</th><th>μ</th>'
+                 "<th>N' DEM [kN/m]</th><th>N' analytical [kN/m]</th><th>f DEM [kN/m]</th><th>f analytical [kN/m]</th></tr></thead><tbody>")
+        ana_by = {r["name"]: r for r in ana_rows}
+        for r in dem_rows:
+            a = ana_by.get(r["name"], {"N": math.nan, "f": math.nan})
+            h.append(f"<tr><td>{r['name']}</td><td>{r['interface']}</td><td>{r['mu']:.3f}</td><td>{r['N']:.1f}</td>"
+                     f"<td>{a['N']:.1f}</td><td>{r['f']:.1f}</td><td>{a['f']:.1f}</td></tr>")
+        h.append("</tbody></table>")
+        h.append(f"<p id=\"dem-band-statement\"><b>DEM:</b> {escape(dem_text)}. "
+                 + (f"<b>Analytical:</b> {escape(ana_text)}." if ana_text else "") + "</p>")
+        comp = first.get("lining_comparison")
+        if comp:
+            (n1, r1), (n2, r2) = comp.items()
+            d = (r2["N_per_m"] - r1["N_per_m"]) / r1["N_per_m"] * 100 if r1["N_per_m"] else math.nan
+            s = outcome.sections[rep]
+            h.append(f"<p>Lining models at x = {s.chainage_m:.1f} m (sand alone, the case with the most soil contact):</p>"
+                     '<table class="data" id="dem-lining"><thead><tr><th>lining</th><th>N\' [kN/m]</th><th>contact arc [deg]</th>'
+                     "<th>soil-pipe contacts</th><th>mobilised shear [kN/m]</th></tr></thead><tbody>"
+                     + "".join(f"<tr><td>{n}</td><td>{r['N_per_m'] / 1e3:.1f}</td><td>{r['contact_arc_deg']:.0f}</td>"
+                               f"<td>{r['n_contacts']}</td><td>{r['shear_N_per_m'] / 1e3:.1f}</td></tr>" for n, r in comp.items())
+                     + f"</tbody></table><p class=\"small\">{n2} differs from {n1} by {d:+.0f} % in N' (paper: the two give "
+                     "similar results).</p>")
+        polar = polar_figure([(n, ex[n]["key_results"][rep], c, "-") for n, c in
+                              (("upper", "#c0392b"), ("best", "#1f5fa8"), ("lower", "#27864a"))]
+                             + ([(f"upper, {list(comp)[1]}", list(comp.values())[1], "#c0392b", ":")] if comp else []))
+        chains = chain_figure([(f"{n} ({ex[n]['key_results'][rep]['N_per_m'] / 1e3:.0f} kN/m)", ex[n]["key_results"][rep])
+                               for n in ("upper", "lower")])
+        h.append(f"<figure>{polar}<figcaption class=\"small\">Normal stress of the soil-pipe contacts in 10° bins at "
+                 f"x = {outcome.sections[rep].chainage_m:.1f} m.</figcaption></figure>")
+        h.append(f"<figure>{chains}<figcaption class=\"small\">Force chains around the pipe (contact forces above the mean, "
+                 "line width proportional to the force), sand alone and slurry alone.</figcaption></figure>")
+        return Markup("\n".join(h))
+
+
+MODEL = DemNormalSection()
+
+
+@hookimpl
+def pjreport_report_section_models():
+    return [MODEL]

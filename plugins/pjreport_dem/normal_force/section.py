@@ -151,7 +151,7 @@ def geostatic(spec: dict, progress: Progress = _nothing) -> tuple[Simulation, di
         solid += union_properties(P.x[mem], P.y[mem], P.r[mem], 1.0)[0]
     phi_s = solid / (B * Hm)
     z = spec["z_bot_m"] - P.y
-    rho = np.array([gamma_eff_at(spec, zi) for zi in z]) / (G * phi_s)
+    rho = np.array([gamma_eff_at(spec, zi) for zi in z]) / (G * strip_solid_fraction(sim, B, Hm, spec["D_m"]))
     OPS.set_density(sim, rho)
     EA.set_contact_properties(sim, m["kn"], m["ks"], m["mu"], walls_mu=0.0)
     sim.prm[S.P_GY] = -G
@@ -190,6 +190,24 @@ def grow_to_pressure(sim, max_factor: float, pressure: float, increment: float =
                 break
     EA.run(sim, 10 * steps)
     return done + 10 * steps
+
+
+def strip_solid_fraction(sim, B: float, Hm: float, D: float) -> np.ndarray:
+    """Solid fraction of the vertical strip (width ~D/2, full height) each disc is in,
+    per disc: the density ``gamma'/(g phi_strip)`` then gives every strip the ground's
+    unit weight, also near the side walls where the packing is looser."""
+    P = sim.P
+    n = max(1, int(round(B / (0.5 * D))))
+    k = np.clip((P.x / B * n).astype(int), 0, n - 1)
+    area = np.pi * P.r ** 2
+    if sim.CL.shape[0]:  # pebbles overlap inside a clump: share the union area among them
+        from pjreport_dem.engine.clumps import union_properties
+
+        for c in range(sim.CL.shape[0]):
+            mem = np.flatnonzero(P.body == c)
+            area[mem] = union_properties(P.x[mem], P.y[mem], P.r[mem], 1.0)[0] / len(mem)
+    phi = np.bincount(k, weights=area, minlength=n) / (B / n * Hm)
+    return phi[k]
 
 
 def _settle(sim, spec, progress, label, f0, f1, max_steps, extra=None) -> int:
@@ -232,12 +250,12 @@ def rect_stress(sim, x0: float, x1: float, y0: float, y1: float) -> np.ndarray:
 
 
 def free_field(sim, spec: dict) -> dict:
-    """Vertical stress and K0 before excavation in a D high band over the middle 3 D of
-    the box (Love-Weber, :func:`rect_stress`) at the crown, axis and invert depths, and in
-    a circle of radius D/2 at the axis, against the effective overburden."""
+    """Vertical stress and K0 before excavation in a D high band across the box, D/2 clear
+    of each side wall (Love-Weber, :func:`rect_stress`), at the crown, axis and invert
+    depths, and in a circle of radius D/2 at the axis, against the effective overburden."""
     D = spec["D_m"]
     xc = 0.5 * spec["width_m"]
-    half = min(1.5 * D, 0.5 * spec["width_m"] - 0.5 * D)
+    half = 0.5 * spec["width_m"] - 0.5 * D
     z_axis = spec["cover_m"] + 0.5 * D
     rows = []
     for dz in (-1.0, 0.0, 1.0):

@@ -1,0 +1,198 @@
+"""The `dem` normal-force backend on a coarse section (issue 8).
+
+Coarse: discs 100 times the calibrated grains, a box 3 D wide, 1 D below the invert and a
+stress boundary 0.5 D above the crown (~150 discs, a few seconds per section). The
+default resolution is exercised by benchmarks/dem_normal_convergence.py.
+"""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from pjreport.cache import DiskCache
+from pjreport.cli import app
+from pjreport.contracts import InterfaceCase, InterfaceState, RunContext
+from tests.conftest import PROJECTS, ROOT, plain
+
+CAL = str(ROOT / "benchmarks" / "results" / "calibration" / "shenyang-calibration.json")
+COARSE = {"id": "dem", "calibration": CAL, "scale": 100.0, "width_D": 3.0, "depth_below_invert_D": 1.0,
+          "top_cover_D": 0.5, "workers": 1, "min_steps": 1500, "max_steps_geostatic": 20000, "max_steps_excavation": 15000}
+
+
+@pytest.fixture(scope="module")
+def setup():
+    from pjreport import pipeline
+    from pjreport.plugins import load_registry
+    from pjreport.project import load_project
+
+    registry = load_registry()
+    loaded = load_project(PROJECTS / "wuai-slurry-dem.toml", registry)
+    sections = pipeline.build_sections(loaded.model)
+    nf = registry.models["normal_force"]["dem"]
+    fric = registry.models["friction_table"][loaded.model.models.friction_table.id]
+    ref = loaded.model.models.friction_table
+    return {"registry": registry, "loaded": loaded, "sections": sections, "model": nf,
+            "mu": lambda s, case: fric.coefficient(pipeline._query(s, case.state, case.sand_mass_fraction), ref).mu}
+
+
+def _options(setup, **over):
+    from pjreport.project import _options_member
+
+    cls = _options_member("normal_force", setup["model"])
+    return cls(**{**COARSE, **over})
+
+
+def _ctx(setup, tmp_path, enabled=True, seed=20190302):
+    ctx = RunContext(seed=seed, cache=DiskCache(tmp_path / "cache", enabled=enabled), project_dir=str(PROJECTS))
+    ctx.interface_friction = setup["mu"]
+    ctx.trace_indices = (len(setup["sections"]) - 1,)
+    return ctx
+
+
+def _section_run(setup, state=InterfaceState.SAND, fraction=1.0, seed=7, **over):
+    from pjreport_dem.normal_force import backend as B
+    from pjreport_dem.normal_force import section as SEC
+
+    o = _options(setup, **over)
+    s = setup["sections"][0]
+    cal, _, _ = B.load_calibration(o, str(PROJECTS))
+    spec = B.section_spec(s, o, cal, seed)
+    case = InterfaceCase(state, fraction)
+    return s, spec, SEC.run_section(spec, B.case_spec(spec, case, setup["mu"](s, case), o.lining))
+
+
+@pytest.fixture(scope="module")
+def sand(setup):
+    return _section_run(setup)
+
+
+def test_free_field_stress_matches_overburden(sand):
+    s, spec, out = sand
+    ff = out["free_field"]
+    # boundaries in equilibrium: servo top wall at its target, floor carries top stress + weight (1 %)
+    assert ff["top_wall_stress_Pa"] == pytest.approx(ff["q_top_Pa"], rel=0.01)
+    assert ff["floor_stress_Pa"] == pytest.approx(ff["floor_overburden_Pa"], rel=0.01)
+    # band across the box at the axis: ~5 discs per D here, force-chain scatter of the band
+    # average ~25 %: 30 % at this coarse scale (5 % at the default scale, docs/dem-backend.md)
+    assert abs(ff["free_field_error"]) < 0.30
+    assert ff["overburden_axis_Pa"] == pytest.approx(s.ground.effective_vertical_stress(s.axis_depth_m), rel=1e-9)
+    assert 0.2 < ff["K0"] < 1.2
+
+
+def test_sand_normal_force_between_arching_and_full_overburden(setup, sand):
+    s, spec, out = sand
+    from pjreport_normal.terzaghi_arching import Options as TOptions, TerzaghiArching
+
+    case = InterfaceCase(InterfaceState.SAND, 1.0)
+    ctx = RunContext(seed=1, cache=DiskCache(enabled=False), project_dir=".")
+    arching = float(TerzaghiArching().normal_force([s], case, TOptions(), ctx).N_per_m[0])
+    sv = s.ground.effective_vertical_stress(s.axis_depth_m)
+    full = math.pi * s.pipe_outer_diameter_m * sv * (1 + 1.0) / 2 + abs(spec["pipe_weight_N_per_m"] - spec["water_buoyancy_N_per_m"])
+    # the band of the analytical estimates: 0.5 x arching (coarse-scale scatter) to full overburden with K = 1
+    assert 0.5 * arching < out["N_per_m"] < full, (arching, out["N_per_m"], full)
+    assert out["n_contacts"] > 0 and 0 < out["contact_arc_deg"] <= 360
+    assert len(out["angle_rad"]) == len(out["stress_Pa"]) == 36
+    # N' is the integral of the binned stress over the circumference
+    R = 0.5 * s.pipe_outer_diameter_m
+    assert sum(out["stress_Pa"]) * R * 2 * math.pi / 36 == pytest.approx(out["N_per_m"], rel=1e-9)
+    assert out["chains"]["lines"][0] and out["chains"]["discs"][0]
+
+
+def test_slurry_pipe_floats(setup):
+    s, spec, out = _section_run(setup, InterfaceState.SLURRY, 0.0)
+    net = abs(spec["pipe_weight_N_per_m"] - spec["slurry_buoyancy_N_per_m"])
+    # open overcut: the soil only holds the buoyant pipe down, N' ~ |W - U_s|
+    assert net * 0.9 < out["N_per_m"] < 3.0 * net
+    assert out["support_Pa"] > 0
+
+
+def test_determinism_same_seed_same_result(setup, sand):
+    _, _, again = _section_run(setup)
+    assert again["N_per_m"] == sand[2]["N_per_m"]
+    assert again["stress_Pa"] == sand[2]["stress_Pa"]
+
+
+def test_backend_cache_hit_miss_corrupt(setup, tmp_path, monkeypatch):
+    from pjreport_dem.normal_force import backend as B
+
+    model, sections = setup["model"], setup["sections"]
+    o = _options(setup, compare_lining=False)
+    case = InterfaceCase(InterfaceState.SLURRY, 0.0)
+    ctx = _ctx(setup, tmp_path)
+    first = model.normal_force(sections, case, o, ctx)
+    assert ctx.cache.misses and not ctx.cache.hits
+    assert first.N_per_m.shape == (len(sections),) and np.all(first.N_per_m > 0)
+    assert set(first.extra["key_indices"]) >= {0, len(sections) - 1}
+    calls = []
+    monkeypatch.setattr(B, "run_jobs", lambda jobs, workers, progress: calls.append(len(jobs)) or [])
+    ctx2 = _ctx(setup, tmp_path)
+    second = model.normal_force(sections, case, o, ctx2)
+    assert ctx2.cache.hits and calls == [0, 0]  # nothing recomputed
+    np.testing.assert_array_equal(second.N_per_m, first.N_per_m)
+    # corrupt every section entry: detected (miss) and recomputed
+    monkeypatch.undo()
+    for f in (tmp_path / "cache").rglob("*.json"):
+        data = json.loads(f.read_text())
+        if data["namespace"] == "dem-section":
+            data["value"]["N_per_m"] = 1.0  # valid JSON, wrong content
+            f.write_text(json.dumps(data))
+    ctx3 = _ctx(setup, tmp_path)
+    third = model.normal_force(sections, case, o, ctx3)
+    np.testing.assert_array_equal(third.N_per_m, first.N_per_m)  # recomputed from the cached free field
+    assert ctx3.cache.misses and len(ctx3.cache.hits) == 1  # section entry rejected, geostatic entry used
+    # no-cache: always recomputes
+    ctx4 = _ctx(setup, tmp_path, enabled=False)
+    assert model.normal_force(sections, case, o, ctx4).N_per_m[0] == first.N_per_m[0]
+    assert not ctx4.cache.hits
+
+
+def test_key_sections_of_the_drive(setup):
+    from pjreport_dem.normal_force.backend import key_sections
+
+    secs = setup["sections"]
+    keys = key_sections(secs)
+    x = [secs[k].chainage_m for k in keys]
+    assert x[0] == 0.0 and x[-1] == 830.0 and 277.0 in x  # start, gradient change, end
+
+
+def _dem_project(variant, **options):
+    def mutate(d):
+        d["models"]["normal_force"] = {**COARSE, **options}
+        d["models"]["face_pressure"] = ["rankine"]
+    return variant(mutate, base="wuai-slurry-dem.toml")
+
+
+def test_cli_blow_up_exits_5_naming_the_section(runner, variant, tmp_path, monkeypatch):
+    monkeypatch.setenv("PJREPORT_CACHE_DIR", str(tmp_path / "c"))
+    path = _dem_project(variant, dt_factor=40.0, compare_lining=False)
+    res = runner.invoke(app, ["build", str(path), "-o", str(tmp_path / "o"), "--format", "json", "-q"])
+    assert res.exit_code == 5, res.output
+    out = plain(res.output)
+    assert "DEM section x = " in out and "blow-up" in out and "Traceback" not in out
+
+
+def test_cli_bad_calibration_exits_3_with_key_path(runner, variant, tmp_path, monkeypatch):
+    monkeypatch.setenv("PJREPORT_CACHE_DIR", str(tmp_path / "c"))
+    path = _dem_project(variant, calibration=str(tmp_path / "missing.json"))
+    res = runner.invoke(app, ["build", str(path), "-o", str(tmp_path / "o"), "--format", "json", "-q"])
+    assert res.exit_code == 3
+    assert "models.normal_force.calibration" in plain(res.output)
+    path = _dem_project(variant, lining="steel_tube")
+    res = runner.invoke(app, ["build", str(path), "-o", str(tmp_path / "o"), "--format", "json", "-q"])
+    assert res.exit_code == 3 and "models.normal_force.lining" in plain(res.output)
+
+
+def test_cli_build_report_side_by_side(runner, variant, tmp_path, monkeypatch):
+    monkeypatch.setenv("PJREPORT_CACHE_DIR", str(tmp_path / "c"))
+    path = _dem_project(variant, workers=2)
+    res = runner.invoke(app, ["build", str(path), "-o", str(tmp_path / "o"), "--format", "json,html", "-q"])
+    assert res.exit_code == 0, res.output
+    r = json.loads((tmp_path / "o" / "results.json").read_text())
+    assert r["normal_force"]["backend"] == "dem"
+    html = (tmp_path / "o" / "report.html").read_text()
+    assert 'id="dem-vs-analytical"' in html and 'id="dem-lining"' in html and "data:image/png;base64" in html
+    assert "lies between the lower" in html or "does not lie between the lower" in html
+    assert "terzaghi_arching" in html  # the sensitivity surrogate and the analytical column
