@@ -52,7 +52,7 @@ from pjreport.errors import InputError, NumericalError
 #: the paper's microparameters (Ji, Ni & Barla 2019, 4.2): used when no calibration is given
 PAPER_MICRO = {"kn_N_per_m": 2e8, "ks_N_per_m": 2e8, "mu": 2.0}
 PAPER_PSD = {"psd_diameter_edges_mm": [5.0, 10.0, 15.0, 20.0], "psd_area_fractions": [0.43, 0.44, 0.13]}
-DEFAULT_SCALE = 30.0  # from benchmarks/results/dem_normal_convergence.json (docs/dem-backend.md)
+DEFAULT_SCALE = 35.0  # from benchmarks/results/dem_normal_convergence.json (docs/dem-backend.md)
 
 
 class Options(BaseModel):

@@ -99,6 +99,7 @@ def chain_figure(results: list[tuple[str, dict]]) -> Markup:
     from pjreport.figures import pyplot
 
     plt = pyplot()
+    plt.rcParams["axes.unicode_minus"] = False  # raster text: the PNG font has no U+2212
     fig, axes = plt.subplots(1, len(results), figsize=(3.4 * len(results), 3.5), squeeze=False)
     for ax, (title, r) in zip(axes[0], results):
         ch = r["chains"]
