@@ -62,6 +62,7 @@ def pair_pass(P, C, prm, model, no_tension, nblk, blk_ov):
     w = P.w
     r = P.r
     inv_m = P.inv_m
+    pmu = P.mu
     ptr = C.ptr
     cj = C.cj
     hxa = C.hx
@@ -83,6 +84,9 @@ def pair_pass(P, C, prm, model, no_tension, nblk, blk_ov):
             vyi = vy[i]
             wi = w[i]
             imi = inv_m[i]
+            mui = pmu[i]
+            if mui < 0.0:
+                mui = mu
             for k in range(ptr[i], ptr[i + 1]):
                 j = cj[k]
                 dx = xi - x[j]
@@ -111,9 +115,14 @@ def pair_pass(P, C, prm, model, no_tension, nblk, blk_ov):
                 meff = 1.0 / (imi + inv_m[j])
                 cn = damping_coeff(meff, kn, gn, bn)
                 ct = damping_coeff(meff, ks, gt, bs)
+                muc = pmu[j]
+                if muc < 0.0:
+                    muc = mu
+                if mui < muc:
+                    muc = mui
                 fx, fy, cross, hx, hy = linear_contact(
                     nx, ny, ov, vxi - vx[j], vyi - vy[j], wi, w[j], ai, aj, hxa[k], hya[k],
-                    kn, ks, mu, cn, ct, dt, model, no_tension)
+                    kn, ks, muc, cn, ct, dt, model, no_tension)
                 hxa[k] = hx
                 hya[k] = hy
                 fcx[k] = fx

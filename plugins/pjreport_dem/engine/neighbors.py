@@ -193,6 +193,7 @@ def permute_particles(P, order):
     _perm_f(P.bfx, order, tmp)
     _perm_f(P.bfy, order, tmp)
     _perm_f(P.btq, order, tmp)
+    _perm_f(P.mu, order, tmp)
     _perm_i(P.pid, order)
     _perm_i(P.body, order)
     _perm_i(P.fixed, order)

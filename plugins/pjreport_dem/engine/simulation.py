@@ -116,16 +116,17 @@ class Simulation:
 
     def index_of(self, pid) -> np.ndarray:
         """Current array index of persistent particle id(s) ``pid``."""
-        inv = np.empty(self._next_pid, np.int64)
+        inv = np.full(self._next_pid, -1, np.int64)
         inv[self.P.pid] = np.arange(self.n_particles)
-        return inv[np.asarray(pid)]
+        idx = inv[np.asarray(pid)]
+        if np.any(idx < 0):
+            raise DEMInputError("index_of: particle id not present (removed?)")
+        return idx
 
     def by_pid(self, name: str) -> np.ndarray:
-        """A particle array (e.g. ``"x"``, ``"vx"``, ``"fx"``) ordered by persistent id."""
-        a = getattr(self.P, name)
-        out = np.empty_like(a)
-        out[self.P.pid] = a
-        return out
+        """A particle array (e.g. ``"x"``, ``"vx"``, ``"fx"``) ordered by persistent id
+        (ascending; the ids of removed particles are skipped)."""
+        return getattr(self.P, name)[np.argsort(self.P.pid, kind="stable")]
 
     # ------------------------------------------------------------------ building
     def _append(self, n: int) -> S.Particles:
@@ -145,8 +146,11 @@ class Simulation:
         return self.P
 
     def add_discs(self, x, y, r, density, vx=0.0, vy=0.0, omega=0.0,
-                  fixed=False, fix_rotation=False) -> np.ndarray:
+                  fixed=False, fix_rotation=False, mu=None) -> np.ndarray:
         """Add discs; returns their persistent ids.
+
+        ``mu``: per-disc friction coefficient(s) (default: follow the simulation's
+        global ``mu``); a disc-disc contact uses ``min(mu_i, mu_j)`` (PFC rule).
 
         Mass per unit thickness ``m = density*pi*r^2``, inertia ``I = m r^2/2``.
         ``vx, vy, omega`` are the velocities at ``t - dt/2`` (leapfrog).  ``fixed``
@@ -172,6 +176,8 @@ class Simulation:
                                1.0 / P.I[sl])
         P.fixed[sl] = np.broadcast_to(np.asarray(fixed, np.int8), (n,))
         P.x0[sl], P.y0[sl] = x, y
+        if mu is not None:
+            P.mu[sl] = self._check_mu(mu, n)
         return P.pid[sl].copy()
 
     def add_wall(self, p0, p1, kind: str = "fixed", velocity=(0.0, 0.0),
@@ -179,7 +185,8 @@ class Simulation:
                  kn: float | None = None, ks: float | None = None, mu: float | None = None,
                  gamma_n: float | None = None, gamma_t: float | None = None,
                  beta_n: float | None = None, beta_s: float | None = None,
-                 length_walls: tuple[int, int] | None = None) -> int:
+                 length_walls: tuple[int, int] | None = None,
+                 integral_gain: float = 0.0) -> int:
         """Add a rigid straight wall ``p0 -> p1``; particles belong on its left side.
 
         ``kind``: ``"fixed"``, ``"velocity"`` (moves with ``velocity``) or ``"servo"``
@@ -187,7 +194,8 @@ class Simulation:
         gain ``gain``, speed cap ``vmax``; see :mod:`.walls`).  Contact parameters
         default to the disc-disc ones.  ``length_walls=(a, b)``: the servo force is
         ``target_stress`` times the distance between walls ``a`` and ``b`` along this
-        wall (default: the segment length).  Returns the wall index.
+        wall (default: the segment length).  ``integral_gain`` ``k_i`` [1/s] adds an
+        integral term to the servo (default 0).  Returns the wall index.
         """
         kinds = {"fixed": S.WALL_FIXED, "velocity": S.WALL_VELOCITY, "servo": S.WALL_SERVO}
         if kind not in kinds:
@@ -203,6 +211,7 @@ class Simulation:
             row[[S.W_VX, S.W_VY]] = velocity
         p = self.prm
         row[S.W_TARGET], row[S.W_GAIN], row[S.W_VMAX] = target_stress, gain, vmax
+        row[S.W_KI] = integral_gain
         row[S.W_KN] = p[S.P_KN] if kn is None else kn
         row[S.W_KS] = p[S.P_KS] if ks is None else ks
         row[S.W_MU] = p[S.P_MU] if mu is None else mu
@@ -219,10 +228,11 @@ class Simulation:
         self.ip[S.I_VALID] = 0
         return self.n_walls - 1
 
-    def add_clump(self, x, y, r, density, vx=0.0, vy=0.0, omega=0.0) -> int:
+    def add_clump(self, x, y, r, density, vx=0.0, vy=0.0, omega=0.0, mu=None) -> int:
         """Add a rigid clump of pebbles (discs, may overlap); returns the clump index.
 
-        Mass and inertia come from the union area (see :mod:`.clumps`).
+        Mass and inertia come from the union area (see :mod:`.clumps`).  ``mu``: the
+        pebbles' friction coefficient (default: the global ``mu``).
         """
         x, y, r = (np.asarray(v, float) for v in (x, y, r))
         area, xg, yg, jp = union_properties(x, y, r, density)
@@ -239,6 +249,8 @@ class Simulation:
         P.m[sl], P.inv_m[sl], P.I[sl], P.inv_I[sl] = M, 1 / M, Ic, 1 / Ic
         P.body[sl] = c
         P.x0[sl], P.y0[sl] = x, y
+        if mu is not None:
+            P.mu[sl] = self._check_mu(mu, len(x))
         row = np.zeros(S.C_NCOL)
         row[[S.C_X, S.C_Y, S.C_VX, S.C_VY, S.C_W, S.C_M, S.C_I]] = xg, yg, vx, vy, omega, M, Ic
         self.CL = np.ascontiguousarray(np.vstack([self.CL, row]))
@@ -277,6 +289,239 @@ class Simulation:
         row = self.B[b]
         return {"fn": row[S.B_FN], "fs": row[S.B_FS], "moment": row[S.B_M],
                 "active": bool(row[S.B_ACTIVE])}
+
+    # ------------------------------------------------------------------ run-time changes
+    @staticmethod
+    def _check_mu(mu, n: int) -> np.ndarray:
+        mu = np.broadcast_to(np.asarray(mu, float), (n,))
+        if np.any(~(mu >= 0)):
+            raise DEMInputError("friction coefficient mu must be >= 0")
+        return mu
+
+    def set_particle_friction(self, pids, mu) -> None:
+        """Friction coefficient of the particles ``pids`` (persistent ids; ``mu`` a
+        scalar or one value each).  A disc-disc contact uses ``min(mu_i, mu_j)`` (PFC's
+        rule); ``mu=None`` makes them follow the global ``mu`` again.  Disc-wall
+        contacts use the wall's own ``mu``."""
+        idx = np.atleast_1d(self.index_of(pids))
+        self.P.mu[idx] = S.MU_GLOBAL if mu is None else self._check_mu(mu, idx.size)
+
+    def particle_friction(self) -> np.ndarray:
+        """Effective friction coefficient of every particle (current index order)."""
+        mu = self.P.mu
+        return np.where(mu < 0, self.prm[S.P_MU], mu)
+
+    def set_contact_parameters(self, kn: float | None = None, ks: float | None = None,
+                               mu: float | None = None, *, walls: bool = True,
+                               wall_mu: float | None = None,
+                               reset_particle_mu: bool = False) -> None:
+        """Change the disc-disc contact parameters between (or during) runs.
+
+        ``kn, ks``: also applied to every wall when ``walls`` is true (default).  ``mu``:
+        the global friction coefficient, followed by every particle without a
+        friction of its own (all of them with ``reset_particle_mu=True``).
+        ``wall_mu``: every wall's friction coefficient (default: unchanged).  The
+        linear law recomputes ``F_n = kn ov`` each step, so a change acts at once;
+        shear springs keep their elongation (the next step caps them at the new
+        Coulomb limit)."""
+        p = self.prm
+        if kn is not None:
+            if not kn > 0:
+                raise DEMInputError("set_contact_parameters: need kn > 0")
+            p[S.P_KN] = kn
+            if walls:
+                self.W[:, S.W_KN] = kn
+        if ks is not None:
+            if not ks >= 0:
+                raise DEMInputError("set_contact_parameters: need ks >= 0")
+            p[S.P_KS] = ks
+            if walls:
+                self.W[:, S.W_KS] = ks
+        if mu is not None:
+            p[S.P_MU] = self._check_mu(mu, 1)[0]
+        if reset_particle_mu:
+            self.P.mu[:] = S.MU_GLOBAL
+        if wall_mu is not None:
+            self.W[:, S.W_MU] = self._check_mu(wall_mu, 1)[0]
+
+    def scale_radii(self, factor: float) -> None:
+        """Multiply every radius by ``factor`` (radius expansion) keeping the density:
+        ``m ~ r^2``, ``I ~ r^4``.  Clump pebbles scale about their clump's centroid
+        (pebble offsets scale, the clump's mass and inertia follow), parallel-bond
+        radii scale too.  The Verlet list is rebuilt at the next step (shear springs
+        are carried over by persistent id)."""
+        if not factor > 0:
+            raise DEMInputError("scale_radii: factor must be > 0")
+        P = self.P
+        f2 = factor * factor
+        P.r[:] *= factor
+        P.m[:] *= f2
+        P.inv_m[:] /= f2
+        P.I[:] *= f2 * f2
+        P.inv_I[:] /= f2 * f2           # 0 (fixed rotation) stays 0
+        if self.CL.shape[0]:
+            peb = P.body >= 0
+            P.ox[peb] *= factor
+            P.oy[peb] *= factor
+            cl = self.CL
+            cl[:, S.C_M] *= f2
+            cl[:, S.C_I] *= f2 * f2
+            b = P.body[peb]
+            th = cl[b, S.C_TH]
+            c, s = np.cos(th), np.sin(th)
+            rx = c * P.ox[peb] - s * P.oy[peb]
+            ry = s * P.ox[peb] + c * P.oy[peb]
+            P.x[peb] = cl[b, S.C_X] + rx
+            P.y[peb] = cl[b, S.C_Y] + ry
+            P.vx[peb] = cl[b, S.C_VX] - cl[b, S.C_W] * ry
+            P.vy[peb] = cl[b, S.C_VY] + cl[b, S.C_W] * rx
+        if self.B.shape[0]:
+            self.B[:, S.B_RB] *= factor
+        self.ip[S.I_VALID] = 0
+
+    def set_wall_mode(self, w: int, kind: str, velocity=None, target_stress: float | None = None,
+                      gain: float | None = None, vmax: float | None = None,
+                      integral_gain: float | None = None) -> None:
+        """Switch wall ``w`` to ``"fixed"`` (stops), ``"velocity"`` (moves with
+        ``velocity``, default its current velocity) or ``"servo"`` (``target_stress``
+        [Pa, compression positive], ``gain``, speed cap ``vmax``, ``integral_gain``;
+        each defaults to the wall's current value; the servo starts from rest with a
+        zero integral)."""
+        W = self.W
+        if kind == "fixed":
+            self.WI[w, S.WI_MODE] = S.WALL_FIXED
+            W[w, S.W_VX] = W[w, S.W_VY] = 0.0
+        elif kind == "velocity":
+            self.WI[w, S.WI_MODE] = S.WALL_VELOCITY
+            if velocity is not None:
+                W[w, S.W_VX], W[w, S.W_VY] = velocity
+        elif kind == "servo":
+            vm = W[w, S.W_VMAX] if vmax is None else vmax
+            if not (vm > 0 and math.isfinite(vm)):
+                raise DEMInputError("set_wall_mode: a servo wall needs a finite speed cap vmax > 0")
+            self.WI[w, S.WI_MODE] = S.WALL_SERVO
+            W[w, S.W_VMAX] = vm
+            if target_stress is not None:
+                W[w, S.W_TARGET] = target_stress
+            if gain is not None:
+                W[w, S.W_GAIN] = gain
+            if integral_gain is not None:
+                W[w, S.W_KI] = integral_gain
+            W[w, S.W_INTEG] = 0.0
+            W[w, S.W_VX] = W[w, S.W_VY] = 0.0
+        else:
+            raise DEMInputError(f"set_wall_mode: kind must be fixed, velocity or servo, got {kind!r}")
+
+    def remove_particles(self, which) -> int:
+        """Delete particles (e.g. to excavate a tunnel bore); returns how many.
+
+        ``which``: a boolean mask over the current index order (length
+        ``n_particles``) or persistent ids.  Everything else stays as it was: the
+        remaining particles keep their state, order, ids and the shear springs of the
+        contacts among them (also with walls); contacts and bonds with a removed
+        particle disappear.  The Verlet list stays valid (a subset of a valid list), so
+        the next step continues without a rebuild.  A clump is removed only whole."""
+        n = self.n_particles
+        which = np.asarray(which)
+        if which.dtype == bool:
+            if which.shape != (n,):
+                raise DEMInputError("remove_particles: a mask needs one entry per particle")
+            gone = which.copy()
+        else:
+            gone = np.zeros(n, bool)
+            gone[np.atleast_1d(self.index_of(which))] = True
+        keep = ~gone
+        nk = int(keep.sum())
+        if nk == n:
+            return 0
+        P = self.P
+        if self.CL.shape[0]:
+            body = P.body
+            cl_gone = np.zeros(self.CL.shape[0], bool)
+            cl_gone[body[gone & (body >= 0)]] = True
+            if np.any(cl_gone[body[keep & (body >= 0)]]):
+                raise DEMInputError("remove_particles: remove every pebble of a clump or none")
+        new = np.cumsum(keep) - 1            # old index -> new index (for kept rows)
+        self.P = S.Particles(*[np.ascontiguousarray(a[keep]) for a in P])
+        P = self.P
+        # clumps: drop the removed ones, renumber, rebuild the membership CSR
+        if self.CL.shape[0]:
+            cnew = np.cumsum(~cl_gone) - 1
+            P.body[P.body >= 0] = cnew[P.body[P.body >= 0]]
+            self.CL = np.ascontiguousarray(self.CL[~cl_gone])
+            memb = np.nonzero(P.body >= 0)[0]
+            self.CPTR = np.concatenate([[0], np.cumsum(np.bincount(P.body[memb],
+                                                                   minlength=self.CL.shape[0]))])
+            self.CIDX = np.zeros(nk, np.int64)
+            self.CIDX[:memb.size] = memb[np.argsort(P.body[memb], kind="stable")]
+        else:
+            self.CIDX = np.zeros(nk, np.int64)
+        # bonds
+        if self.B.shape[0]:
+            kb = keep[self.BI] & keep[self.BJ]
+            self.B = np.ascontiguousarray(self.B[kb])
+            self.BI = np.ascontiguousarray(new[self.BI[kb]])
+            self.BJ = np.ascontiguousarray(new[self.BJ[kb]])
+        # disc-disc list (CSR rows keep their order; partner indices renumbered)
+        C = self.C
+        npair = int(C.ptr[n])
+        ci = np.repeat(np.arange(n), np.diff(C.ptr))
+        cj = C.cj[:npair].astype(np.int64)
+        kc = keep[ci] & keep[cj]
+        m = int(kc.sum())
+        upd = {}
+        for k in ("hx", "hy", "fcx", "fcy", "tqi", "tqj"):
+            a = np.zeros_like(getattr(C, k))
+            a[:m] = getattr(C, k)[:npair][kc]
+            upd[k] = a
+        cj2 = np.zeros_like(C.cj)
+        cj2[:m] = new[cj[kc]]
+        ptr = np.zeros(nk + 1, np.int64)
+        ptr[1:] = np.cumsum(np.bincount(new[ci[kc]], minlength=nk))
+        tptr = np.zeros(nk + 1, np.int64)
+        tptr[1:] = np.cumsum(np.bincount(cj2[:m], minlength=nk))
+        tidx = np.zeros_like(C.tidx)
+        tidx[:m] = np.argsort(cj2[:m], kind="stable")
+        self.C = C._replace(ptr=ptr, cj=cj2, tptr=tptr, tidx=tidx, **upd)
+        # disc-wall candidates
+        WC = self.WC
+        nwc = int(WC.ptr[n])
+        wi = np.repeat(np.arange(n), np.diff(WC.ptr))
+        kw = keep[wi]
+        mw = int(kw.sum())
+        upd = {}
+        for k in ("ww", "hx", "hy", "fx", "fy", "touch"):
+            a = np.zeros_like(getattr(WC, k))
+            a[:mw] = getattr(WC, k)[:nwc][kw]
+            upd[k] = a
+        wptr = np.zeros(nk + 1, np.int64)
+        wptr[1:] = np.cumsum(np.bincount(new[wi[kw]], minlength=nk))
+        self.WC = WC._replace(ptr=wptr, **upd)
+        self.ip[S.I_NPAIR] = m
+        self.ip[S.I_NWC] = mw
+        return n - nk
+
+    def unbalanced_force_ratio(self) -> float:
+        """PFC's mean unbalanced-force ratio: mean |net force| over the free bodies
+        (discs not ``fixed``, clumps as one body each; net = contact + bond + body
+        force of the last step) / mean |contact force| over the touching contacts
+        (disc-disc and disc-wall).  0 at static equilibrium; ``inf`` without contacts."""
+        P = self.P
+        c = self.contacts()
+        wc = self.wall_contacts()
+        f = np.concatenate([np.hypot(c["fx"], c["fy"]), np.hypot(wc["fx"], wc["fy"])])
+        if f.size == 0 or not f.mean() > 0:
+            return math.inf
+        gx, gy = self.prm[S.P_GX], self.prm[S.P_GY]
+        free = (P.fixed == 0) & (P.body < 0)
+        net = [np.hypot(P.fx[free] + P.m[free] * gx, P.fy[free] + P.m[free] * gy)]
+        if self.CL.shape[0]:
+            net.append(np.hypot(self.CL[:, S.C_FX] + self.CL[:, S.C_M] * gx,
+                                self.CL[:, S.C_FY] + self.CL[:, S.C_M] * gy))
+        net = np.concatenate(net)
+        if net.size == 0:
+            return 0.0
+        return float(net.mean() / f.mean())
 
     # ------------------------------------------------------------------ running
     def critical_timestep(self, safety: float = 0.8) -> float:
@@ -434,5 +679,8 @@ class Simulation:
             sim.WC = S.from_npz_dict("WC", S.WallContacts, f)
             for k in ("W", "WI", "B", "BI", "BJ", "CL", "CPTR", "CIDX", "prm", "ip"):
                 setattr(sim, k, np.ascontiguousarray(f[k]))
+            if sim.W.shape[1] < S.W_NCOL:  # written before the servo integral columns
+                sim.W = np.ascontiguousarray(np.hstack(
+                    [sim.W, np.zeros((sim.W.shape[0], S.W_NCOL - sim.W.shape[1]))]))
             sim._next_pid = int(meta["next_pid"])
         return sim

@@ -28,10 +28,12 @@ import numpy as np
 # ---------------------------------------------------------------- particles
 Particles = namedtuple(
     "Particles",
-    "x y vx vy w th fx fy tq r m inv_m I inv_I pid body ox oy fixed x0 y0 bfx bfy btq",
+    "x y vx vy w th fx fy tq r m inv_m I inv_I pid body ox oy fixed x0 y0 bfx bfy btq mu",
 )
 _PF = ("x", "y", "vx", "vy", "w", "th", "fx", "fy", "tq", "r", "m", "inv_m", "I", "inv_I",
-       "ox", "oy", "x0", "y0", "bfx", "bfy", "btq")
+       "ox", "oy", "x0", "y0", "bfx", "bfy", "btq", "mu")
+#: ``Particles.mu`` below 0 means "the simulation's global mu" (``prm[P_MU]``)
+MU_GLOBAL = -1.0
 _PI = {"pid": np.int64, "body": np.int64, "fixed": np.int8}
 
 # ---------------------------------------------------------------- contacts
@@ -41,8 +43,8 @@ WallContacts = namedtuple("WallContacts", "ptr ww hx hy fx fy touch")
 # ---------------------------------------------------------------- walls (float columns)
 W_P0X, W_P0Y, W_P1X, W_P1Y, W_VX, W_VY, W_TARGET, W_GAIN, W_VMAX, W_KN, W_KS, W_MU, \
     W_GN, W_GT, W_BN, W_BS, W_FX, W_FY, W_KC, W_REFX, W_REFY, W_VMAXSEEN, W_STRESS, \
-    W_LENGTH = range(24)
-W_NCOL = 24
+    W_LENGTH, W_KI, W_INTEG = range(26)
+W_NCOL = 26
 # walls (int columns)
 WI_MODE, WI_LA, WI_LB, WI_NC = range(4)
 WI_NCOL = 4
@@ -74,6 +76,7 @@ def empty_particles(n: int) -> Particles:
     for k, t in _PI.items():
         d[k] = np.zeros(n, t)
     d["body"][:] = -1
+    d["mu"][:] = MU_GLOBAL
     return Particles(**d)
 
 
@@ -109,4 +112,15 @@ def to_npz_dict(prefix: str, nt) -> dict:
 
 
 def from_npz_dict(prefix: str, cls, data) -> tuple:
-    return cls(**{k: np.ascontiguousarray(data[f"{prefix}.{k}"]) for k in cls._fields})
+    """Inverse of :func:`to_npz_dict`; fields added since a file was written get their
+    defaults (``Particles.mu``: the global mu)."""
+    out = {}
+    for k in cls._fields:
+        key = f"{prefix}.{k}"
+        if key in data:
+            out[k] = np.ascontiguousarray(data[key])
+        elif cls is Particles and k == "mu":
+            out[k] = np.full(data[f"{prefix}.x"].shape[0], MU_GLOBAL)
+        else:
+            raise KeyError(key)
+    return cls(**out)

@@ -14,10 +14,12 @@ this wall's tangent (e.g. the current height of a biaxial specimen for a lateral
 wall).
 
 Servo control (PFC): target force ``F_t = sigma_target * L_s`` each step; normal
-speed ``v_n = G (F_t - (-F_w . n))`` with ``G = a / (K_c dt)``, ``K_c`` the sum of the
-normal stiffnesses of the wall's active contacts (one contact's stiffness when it
-has none, so an unloaded wall approaches at the capped speed), gain ``a`` (0.8 by
-default) and ``|v_n| <= v_max``.  ``v_n > 0`` moves the wall along ``+n``, into the
+speed ``v_n = G (e + k_i int e dt)``, force error ``e = F_t - (-F_w . n)``, with
+``G = a / (K_c dt)``, ``K_c`` the sum of the normal stiffnesses of the wall's active
+contacts (one contact's stiffness when it has none, so an unloaded wall approaches at
+the capped speed), gain ``a`` (0.8 by default), optional integral gain ``k_i`` [1/s] (0 by default: pure proportional
+control; the integral stops growing while the speed cap is active, so it does not
+wind up) and ``|v_n| <= v_max``.  ``v_n > 0`` moves the wall along ``+n``, into the
 specimen.  The tangential velocity component is kept as set by the user.
 """
 from __future__ import annotations
@@ -26,9 +28,9 @@ import math
 
 from numba import njit
 
-from .state import (W_FX, W_FY, W_GAIN, W_KC, W_KN, W_LENGTH, W_P0X, W_P0Y, W_P1X,
-                    W_P1Y, W_REFX, W_REFY, W_STRESS, W_TARGET, W_VMAX, W_VMAXSEEN, W_VX,
-                    W_VY, WALL_SERVO, WI_LA, WI_LB, WI_MODE, WI_NC)
+from .state import (W_FX, W_FY, W_GAIN, W_INTEG, W_KC, W_KI, W_KN, W_LENGTH, W_P0X, W_P0Y,
+                    W_P1X, W_P1Y, W_REFX, W_REFY, W_STRESS, W_TARGET, W_VMAX, W_VMAXSEEN,
+                    W_VX, W_VY, WALL_SERVO, WI_LA, WI_LB, WI_MODE, WI_NC)
 
 
 @njit(cache=True, error_model="numpy")
@@ -83,8 +85,18 @@ def update_walls(W, WI, WC, n_wc, dt):
             if kc <= 0.0:
                 kc = W[w, W_KN]
             G = W[w, W_GAIN] / (kc * dt)
-            vn = G * (W[w, W_TARGET] * Ls + fn_on_wall)
+            err = W[w, W_TARGET] * Ls + fn_on_wall
+            vn = G * err
             vmax = W[w, W_VMAX]
+            ki = W[w, W_KI]
+            if ki > 0.0:
+                # integral term; conditional integration (no wind-up at the speed cap)
+                integ = W[w, W_INTEG] + err * dt
+                vn = G * (err + ki * integ)
+                if abs(vn) <= vmax:
+                    W[w, W_INTEG] = integ
+                else:
+                    vn = G * (err + ki * W[w, W_INTEG])
             if vn > vmax:
                 vn = vmax
             elif vn < -vmax:
