@@ -26,8 +26,9 @@ Stages (equations in docs/dem-backend.md):
    (whole clumps), keeping the contact springs of the rest; the lining is inserted:
    ``big_particle`` = one smooth rigid circle of radius D/2 (a 96-sided polygon of
    walls that carries the interface friction mu_pipe) or ``bonded_ring`` = a ring of
-   discs of diameter = wall thickness, rigid (the paper's unbreakable parallel bonds,
-   radius multiplier 3, strength 1e15, imposed as a rigid body).
+   discs of diameter = wall thickness with the particle friction mu_pipe, rigid (the
+   paper's unbreakable parallel bonds, radius multiplier 3, strength 1e15, imposed as a
+   rigid body).
 5. **Pipe equilibrium**: the lining moves as a rigid body (no rotation) under the soil
    force F_s and its net weight ``W - U`` (U buoyancy in water or slurry) by a
    quasi-static servo ``v = a (F_s + W_net) / (K m dt)`` (K = contact stiffness sum,
@@ -368,7 +369,10 @@ def excavate(sim, spec: dict, case: dict, progress: Progress = _nothing) -> dict
     m = spec["micro"]
     P = sim.P
     d = np.hypot(P.x - xc, P.y - yc)
-    removed = OPS.remove_particles(sim, d - P.r < Rb)
+    gone = d - P.r < Rb
+    if sim.CL.shape[0]:  # a clump goes whole when any pebble is in the bore
+        gone |= np.isin(P.body, np.unique(P.body[gone & (P.body >= 0)])) & (P.body >= 0)
+    removed = sim.remove_particles(gone)
     walls, ring = [], None
     if case["lining"] == "big_particle":
         walls = _circle_walls(sim, xc, yc, Rp, N_SEGMENTS, kind="velocity", velocity=(0.0, 0.0),
@@ -379,7 +383,7 @@ def excavate(sim, spec: dict, case: dict, progress: Progress = _nothing) -> dict
         n = int(math.floor(math.pi * rc / rl / 1.001))
         th = np.arange(n) * 2 * math.pi / n
         ring = sim.add_discs(xc + rc * np.cos(th), yc + rc * np.sin(th), rl, density=2500.0,
-                             fixed=True, fix_rotation=True)
+                             fixed=True, fix_rotation=True, mu=case["mu_pipe"])  # pair mu = min(mu_ring, mu_soil)
     membrane = []
     support = case["support_fraction"] * spec["slurry_support_Pa"]
     if support > 0:
