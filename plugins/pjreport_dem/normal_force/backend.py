@@ -162,20 +162,17 @@ def key_sections(sections: Sequence[Section]) -> list[int]:
 
 
 # ------------------------------------------------------------------ jobs in processes
-def _job(kind: str, spec: dict, case: dict | None, state_path: str | None, label: str, queue) -> dict:
-    from . import section as SEC
+def _job(kind: str, spec: dict, case: dict | None, state_path: str, progress) -> dict:
+    """One job: the free field (saved to ``state_path``) or an excavation (from it)."""
     from pjreport_dem.engine import Simulation
 
-    def progress(text, fraction):
-        if queue is not None:
-            queue.put(("progress", label, text, fraction))
+    from . import section as SEC
 
     if kind == "geostatic":
         sim, info = SEC.geostatic(spec, progress)
         _save_state(sim, state_path)
         return info
-    sim = Simulation.load(state_path)
-    return SEC.excavate(sim, spec, case, progress)
+    return SEC.excavate(Simulation.load(state_path), spec, case, progress)
 
 
 def _save_state(sim, path: str) -> None:
@@ -188,7 +185,8 @@ def _save_state(sim, path: str) -> None:
 
 def _child(send, kind, spec, case, state_path, label, queue):
     try:
-        send.send(("ok", _job(kind, spec, case, state_path, label, queue)))
+        progress = lambda text, f: queue.put(("progress", label, text, f))  # noqa: E731
+        send.send(("ok", _job(kind, spec, case, state_path, progress)))
     except BaseException as exc:  # handed to the parent
         from pjreport.errors import PjreportError
 
@@ -269,14 +267,7 @@ def _drain(queue, frac, report) -> None:
 
 def _run_here(j: dict, cb) -> dict:
     try:
-        from . import section as SEC
-        from pjreport_dem.engine import Simulation
-
-        if j["kind"] == "geostatic":
-            sim, info = SEC.geostatic(j["spec"], cb)
-            _save_state(sim, j["state_path"])
-            return info
-        return SEC.excavate(Simulation.load(j["state_path"]), j["spec"], j["case"], cb)
+        return _job(j["kind"], j["spec"], j.get("case"), j["state_path"], cb)
     except NumericalError as exc:
         raise _job_error(j, type(exc).__name__, exc.message, exc.exit_code) from None
 
