@@ -30,6 +30,8 @@ def main() -> None:
     ap.add_argument("--scales", type=float, nargs="+", default=[80, 60, 45, 35])
     ap.add_argument("--boundary-scale", type=float, default=60)
     ap.add_argument("--seeds", type=int, default=1, help="seeds per scale (scatter of N')")
+    ap.add_argument("--seed-offset", type=int, default=0, help="first seed = project seed + this")
+    ap.add_argument("--no-boundary", action="store_true", help="skip the stress-boundary comparison")
     ap.add_argument("--json", default=str(ROOT / "benchmarks" / "results" / "dem_normal_convergence.json"))
     a = ap.parse_args()
 
@@ -70,8 +72,11 @@ def main() -> None:
         print(json.dumps({k: v for k, v in row.items() if k != "profile"}), flush=True)
         return row
 
-    rows = [one(sc, p.seed + k) for sc in a.scales for k in range(a.seeds)]
-    boundary = [one(a.boundary_scale, p.seed + k, top_cover_D=None) for k in range(a.seeds)]
+    rows = [one(sc, p.seed + a.seed_offset + k) for sc in a.scales for k in range(a.seeds)]
+    if a.no_boundary:
+        boundary = []
+    else:
+        boundary = [one(a.boundary_scale, p.seed + a.seed_offset + k, top_cover_D=None) for k in range(a.seeds)]
     by = {}
     for r in rows:
         by.setdefault(r["scale"], []).append(r["N_kN_per_m"])
@@ -82,7 +87,7 @@ def main() -> None:
     def avg(rs, k):
         return sum(r[k] for r in rs) / len(rs)
 
-    ref = [r for r in rows if r["scale"] == a.boundary_scale]
+    ref = [r for r in rows if r["scale"] == a.boundary_scale] if boundary else []
     keys = ("N_kN_per_m", "sigma_v_axis_kPa", "K0", "n_particles", "total_s", "free_field_error")
     out = {"project": Path(a.project).name, "chainage_m": s.chainage_m, "case": "sand", "mu_pipe": mu,
            "calibration": source, "rows": rows, "mean_N_kN_per_m": {str(k): v for k, v in mean.items()},
@@ -90,7 +95,7 @@ def main() -> None:
            "two_finest": finest, "change_between_two_finest": change, "below_10_percent": change < 0.10,
            "stress_boundary": {"scale": a.boundary_scale, "seeds": a.seeds,
                                "stress_boundary": {k: avg(ref, k) for k in keys},
-                               "full_cover": {k: avg(boundary, k) for k in keys}},
+                               "full_cover": {k: avg(boundary, k) for k in keys}} if boundary else None,
            "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
     Path(a.json).parent.mkdir(parents=True, exist_ok=True)

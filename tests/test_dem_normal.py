@@ -196,3 +196,16 @@ def test_cli_build_report_side_by_side(runner, variant, tmp_path, monkeypatch):
     assert 'id="dem-vs-analytical"' in html and 'id="dem-lining"' in html and "data:image/png;base64" in html
     assert "lies between the lower" in html or "does not lie between the lower" in html
     assert "terzaghi_arching" in html  # the sensitivity surrogate and the analytical column
+
+
+def test_clumps_and_bonded_ring(setup):
+    """3-disc clumps (as in the calibration, here 30 %) through the free field and the
+    excavation (clumps removed whole), with the bonded-ring lining carrying mu_pipe."""
+    s, spec, out = _section_run(setup, clump_fraction=0.3, lining="bonded_ring")
+    ff = out["free_field"]
+    assert ff["n_clumps"] > 0
+    assert ff["floor_stress_Pa"] == pytest.approx(ff["floor_overburden_Pa"], rel=0.01)
+    assert out["removed"] > 0 and out["N_per_m"] > 0 and out["n_contacts"] > 0
+    # the ring's contacts carry at most mu_pipe: mobilised shear <= mu_pipe N'
+    mu = setup["mu"](s, InterfaceCase(InterfaceState.SAND, 1.0))
+    assert out["shear_N_per_m"] <= mu * out["N_per_m"] * 1.001
