@@ -299,6 +299,8 @@ class DemNormalForce:
         if cal_provisional:
             ctx.warn(f"DEM normal force: {source}")
         friction = getattr(ctx, "interface_friction", None)
+        if any(layer.cohesion > 0 for layer in sections[0].ground.layers):
+            ctx.warn("DEM normal force: the discs are cohesionless; layer cohesion is ignored")
         keys = key_sections(sections)
         rep = (ctx.trace_indices or (len(sections) - 1,))[0]
         rep_key = min(keys, key=lambda k: abs(sections[k].chainage_m - sections[rep].chainage_m))
