@@ -309,3 +309,17 @@ def test_background_returns_the_result_or_raises_the_error():
     assert background.start(sorted, [3, 1, 2])() == [1, 2, 3]
     with pytest.raises(ZeroDivisionError):
         background.start(divmod, 1, 0)()
+
+
+def _unpicklable(pid_box: list) -> tuple:
+    import os
+    return os.getpid(), (lambda: None)  # a lambda does not pickle
+
+
+def test_background_redoes_work_in_process_when_the_result_does_not_pickle():
+    import os
+
+    from pjreport import background
+
+    pid, fn = background.start(_unpicklable, [])()
+    assert pid == os.getpid() and callable(fn)

@@ -1,7 +1,7 @@
 """Run one function in a forked child process while the caller goes on.
 
-The report uses it to draw the figures (matplotlib, and the sensitivity reruns) on the
-second core while WeasyPrint starts up in the parent. Where fork is not available
+The report uses it to draw the figures (matplotlib, the sensitivity reruns, the
+report-section plugins) on the second core while WeasyPrint starts up in the parent. Where fork is not available
 (Windows, macOS default) the function simply runs at once, in process.
 """
 from __future__ import annotations
@@ -31,6 +31,8 @@ def start(fn: Callable[..., Any], *args: Any) -> Callable[[], Any]:
                 raise EOFError
             ok, value = recv.recv()
         except EOFError:  # the child died or hung without an answer: do the work here
+            ok, value = None, None
+        if ok is None:  # ... or its result does not pickle
             ok, value = True, fn(*args)
         child.join()
         recv.close()
@@ -43,8 +45,14 @@ def start(fn: Callable[..., Any], *args: Any) -> Callable[[], Any]:
 
 def _run(send, fn, args) -> None:
     try:
-        send.send((True, fn(*args)))
+        value = fn(*args)
     except BaseException as exc:  # handed to the parent, which re-raises it
-        send.send((False, exc))
+        value, ok = exc, False
+    else:
+        ok = True
+    try:
+        send.send((ok, value))  # pickles before writing: a failure leaves the pipe empty
+    except Exception:
+        send.send((None, None))  # the parent redoes the work in process
     finally:
         send.close()

@@ -153,5 +153,6 @@ def _row(path: str, info, value: Any, given: bool, notes: dict[str, str]) -> dic
     shown, unit = _shown(value, _dimension(info))
     note = comment_for(path, notes) if given else ""
     return {"key": path, "symbol": symbol_of(path), "description": (info.description or "").split(" [")[0],
-            "value": shown, "unit": unit, "given": given, "default": not given and shown != "–",
+            "value": shown, "numeric": isinstance(value, (int, float)) and not isinstance(value, bool),
+            "unit": unit, "given": given, "default": not given and shown != "–",
             "note": note, "assumption": is_assumption(note), "anchor": "in-" + re.sub(r"[^A-Za-z0-9]+", "-", path)}

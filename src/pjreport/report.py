@@ -272,21 +272,34 @@ def station_rows(outcome, results: dict, every_m: float | None = None) -> list[d
 
 
 # ------------------------------------------------------------------------ figures, sensitivity
-def figure_context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
-    from pjreport import sensitivity
-
+def plot_figures(loaded, registry, outcome, results: dict) -> dict[str, Any]:
+    """The figures drawn from the results alone: envelopes, components, normal stress."""
     p = loaded.model
     jack = p.machine.main_jack_capacity
     normal = figures.normal_stress_figure(outcome, outcome.representative_index)
-    rows = sensitivity.tornado(loaded, registry)
-    best = sensitivity.for_envelope(rows, "best")
     return {
         "envelopes": figures.envelope_figure(results, p.pipe.allowable_jacking_force / 1e3, jack / 1e3 if jack else None),
         "components": figures.components_figure(results, "best"),
         "normal": normal[0] if normal else None, "normal_at_m": normal[1] if normal else None,
-        "tornado": figures.tornado_figure(best, results["envelopes"]["best"]["max_force_kN"], "best estimate"),
-        "sensitivity": rows,
     }
+
+
+def sensitivity_figure(loaded, registry, results: dict) -> dict[str, Any]:
+    """The sensitivity reruns (see :mod:`pjreport.sensitivity`), their table rows and tornado figure."""
+    from pjreport import sensitivity
+
+    rows = sensitivity.tornado(loaded, registry)
+    best = sensitivity.for_envelope(rows, "best")
+    return {"tornado": figures.tornado_figure(best, results["envelopes"]["best"]["max_force_kN"], "best estimate"),
+            "sensitivity": rows}
+
+
+def figure_context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
+    return {**plot_figures(loaded, registry, outcome, results), **sensitivity_figure(loaded, registry, results)}
+
+
+def sensitivity_and_sections(loaded, registry, outcome, results: dict) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    return sensitivity_figure(loaded, registry, results), plugin_sections(loaded, registry, outcome, results)
 
 
 # ------------------------------------------------------------------------ plugin sections, provenance
@@ -320,15 +333,17 @@ def toc(extra: list[dict]) -> list[dict[str, str]]:
 
 
 # ------------------------------------------------------------------------ the context
-def context(loaded, registry, outcome, results: dict, fig: dict | None = None) -> dict[str, Any]:
-    """The template's data; ``fig`` is :func:`figure_context` when already computed."""
+def context(loaded, registry, outcome, results: dict, fig: dict | None = None,
+            extra: list[dict] | None = None) -> dict[str, Any]:
+    """The template's data; ``fig`` is :func:`figure_context` and ``extra`` :func:`plugin_sections`
+    when already computed."""
     p = loaded.model
     i = outcome.representative_index
     date = build_date(p)
     raw_text = loaded.raw.decode("utf-8")
     inputs = input_rows(p, loaded.data, raw_text)
     assumption_list, aref = assumptions(inputs)
-    extra = plugin_sections(loaded, registry, outcome, results)
+    extra = extra if extra is not None else plugin_sections(loaded, registry, outcome, results)
     cited = cited_text(outcome, results)
     return {
         "p": p, "title": p.report.title, "version": __version__, "date": date, "paper": p.report.paper,
@@ -371,12 +386,17 @@ def warm_up_weasyprint() -> None:
 
 
 def render(loaded, registry, outcome, results: dict, want_pdf: bool) -> tuple[str, bytes | None]:
+    """HTML and PDF. The two cores share the work: one forked child draws the result figures,
+    another runs the sensitivity and the report-section plugins, while this process starts
+    WeasyPrint; then the page is laid out here."""
     from pjreport import background
 
-    figs = background.start(figure_context, loaded, registry, outcome, results)
+    plots = background.start(plot_figures, loaded, registry, outcome, results)
+    others = background.start(sensitivity_and_sections, loaded, registry, outcome, results)
     if want_pdf:
         warm_up_weasyprint()
-    ctx = context(loaded, registry, outcome, results, fig=figs())
+    tornado, extra = others()
+    ctx = context(loaded, registry, outcome, results, fig={**plots(), **tornado}, extra=extra)
     html_text = render_html(ctx)
     pdf = None
     if want_pdf:
