@@ -1,0 +1,79 @@
+"""Report render time (HTML + PDF after the results exist) against the 5 s budget of issue 5.
+
+Each repetition is a fresh Python process: the project is loaded and computed (not
+timed), then ``pjreport.report.render`` makes the HTML and the PDF (timed, WeasyPrint's
+import and the forked figure children included, as in ``pjreport build``). Peer measured
+in the same run: the same process laying out a one-line page with WeasyPrint (import
+and font set-up), the floor of any PDF. Prints times and ratios; ``--json OUT`` writes them.
+
+    python benchmarks/render_time.py [--project projects/wuai-slurry.toml] [--repeat 5] [--json out.json]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BUDGET_S = 5.0
+
+CHILD = r"""
+import json, sys, time
+from pathlib import Path
+from pjreport.build import compute
+from pjreport.plugins import load_registry
+registry = load_registry()
+loaded, outcome, results = compute(Path(sys.argv[1]), registry, use_cache=False)
+t0 = time.perf_counter()
+if sys.argv[2] == "peer":
+    import weasyprint
+    pages = len(weasyprint.HTML(string="<p>pjreport</p>").render().pages)
+    nbytes = 0
+else:
+    from pjreport.report import render
+    html, pdf = render(loaded, registry, outcome, results, want_pdf=True)
+    nbytes = len(pdf)
+    from pypdf import PdfReader
+    import io
+    pages = len(PdfReader(io.BytesIO(pdf)).pages)
+print(json.dumps({"s": time.perf_counter() - t0, "pages": pages, "pdf_bytes": nbytes}))
+"""
+
+
+def run(project: str, what: str) -> dict:
+    out = subprocess.run([sys.executable, "-c", CHILD, project, what], check=True, capture_output=True, text=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--project", default=str(ROOT / "projects" / "wuai-slurry.toml"))
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--json", dest="json_out")
+    a = ap.parse_args()
+    renders, peers = [], []
+    load_before = os.getloadavg()[0]
+    for _ in range(a.repeat):
+        renders.append(run(a.project, "report"))
+        peers.append(run(a.project, "peer"))
+    times = [r["s"] for r in renders]
+    res = {
+        "project": a.project, "render_s_median": statistics.median(times), "render_s": times,
+        "render_s_min": min(times), "pages": renders[0]["pages"], "pdf_bytes": renders[0]["pdf_bytes"],
+        "peer_one_line_pdf_s_median": statistics.median(p["s"] for p in peers), "budget_s": BUDGET_S,
+        "loadavg_1min_before": load_before, "loadavg_1min_after": os.getloadavg()[0],
+    }
+    res["ratio_render_vs_budget"] = res["render_s_median"] / BUDGET_S
+    res["ratio_render_vs_peer"] = res["render_s_median"] / res["peer_one_line_pdf_s_median"]
+    for k, v in res.items():
+        print(f"{k:30s} {v}")
+    if a.json_out:
+        Path(a.json_out).write_text(json.dumps(res, indent=1))
+
+
+if __name__ == "__main__":
+    main()
