@@ -209,3 +209,27 @@ def test_builds_in_separate_processes_match_without_source_date_epoch(tmp_path):
         assert run.returncode in (0, 1), run.stderr
         digests.append(hashlib.sha256((out / "report.pdf").read_bytes()).hexdigest())
     assert digests[0] == digests[1]
+
+
+def test_figures_drawn_during_layout_are_in_the_pdf(pages):
+    """The result figures reach WeasyPrint through pjreport-figure: URLs while it lays the
+    page out; their text (axis labels) must be in the PDF, not an alt text."""
+    figures_page = page_with(pages, "Figure 1:")
+    assert "Drive length [m]" in figures_page and "Jacking force [kN]" in figures_page
+    assert "pjreport-figure" not in " ".join(pages)
+
+
+def test_a_failing_figure_fails_the_render_instead_of_dropping_the_image(monkeypatch):
+    from pjreport import report
+    from pjreport.build import compute
+    from pjreport.plugins import load_registry
+
+    registry = load_registry()
+    loaded, outcome, results = compute(EXAMPLE, registry, use_cache=False)
+
+    def broken(*args):
+        raise RuntimeError("figure backend broke")
+
+    monkeypatch.setattr(report, "plot_figures", broken)
+    with pytest.raises(RuntimeError, match="figure backend broke"):
+        report.render(loaded, registry, outcome, results, want_pdf=True)

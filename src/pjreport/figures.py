@@ -229,14 +229,26 @@ def components_figure(results: dict, envelope: str = "best") -> Markup:
     return svg_of(fig)
 
 
-def normal_stress_figure(outcome, index: int) -> tuple[Markup, float] | None:
-    """Normal stress around the circumference at the station nearest ``index`` that has a
-    distribution (0° = crown, clockwise); None when the backend gives none."""
-    dists = {name: res.distributions for name, res in outcome.normal["results"].items() if res.distributions}
+def _distributions(outcome) -> dict[str, dict]:
+    return {name: res.distributions for name, res in outcome.normal["results"].items() if res.distributions}
+
+
+def normal_stress_station(outcome, index: int) -> int | None:
+    """The station nearest ``index`` with a normal-stress distribution; None when the backend gives none."""
+    dists = _distributions(outcome)
     if not dists:
         return None
     avail = sorted(set().union(*(d.keys() for d in dists.values())))
-    i = min(avail, key=lambda k: (abs(k - index), k))
+    return min(avail, key=lambda k: (abs(k - index), k))
+
+
+def normal_stress_figure(outcome, index: int) -> tuple[Markup, float] | None:
+    """Normal stress around the circumference at :func:`normal_stress_station`
+    (0° = crown, clockwise); None when the backend gives no distribution."""
+    i = normal_stress_station(outcome, index)
+    if i is None:
+        return None
+    dists = _distributions(outcome)
     plt = pyplot()
     fig = plt.figure(figsize=(3.4, 3.4))
     ax = fig.add_subplot(projection="polar")

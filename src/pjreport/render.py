@@ -26,7 +26,7 @@ import os
 import re
 from functools import lru_cache
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from markupsafe import Markup
 
@@ -204,11 +204,12 @@ def font_face_css(text: str) -> str:
 FONT_SLOT = "/*@pjreport-font-faces@*/"
 
 
-def render_html(context: dict) -> str:
-    """Render the template, then put the (subset) fonts into its <style>."""
+def render_html(context: dict, more_text: str = "") -> str:
+    """Render the template, then put the (subset) fonts into its <style>; ``more_text`` holds
+    characters drawn later (figures put in after rendering)."""
     env = jinja_env()
     text = env.get_template("report.html.j2").render(**context, font_slot=Markup(FONT_SLOT))
-    return text.replace(FONT_SLOT, font_face_css(_visible_text(text)), 1)
+    return text.replace(FONT_SLOT, font_face_css(_visible_text(text) + more_text), 1)
 
 
 def _visible_text(page: str) -> str:
@@ -217,26 +218,39 @@ def _visible_text(page: str) -> str:
 
 
 # ------------------------------------------------------------------------ PDF
-class RestrictedFetcher:
-    """WeasyPrint URL fetcher: data: URLs and files under ``roots`` only."""
+FIGURE_URL = "pjreport-figure:"  # figures still being drawn when the layout starts: <img src="pjreport-figure:NAME">
 
-    def __init__(self, roots: list[Path]):
+
+class RestrictedFetcher:
+    """WeasyPrint URL fetcher: data: URLs, files under ``roots``, and the figures of
+    ``figures`` (name -> SVG text, called when WeasyPrint reaches the image) only."""
+
+    def __init__(self, roots: list[Path], figures: Callable[[str], str] | None = None):
         self.roots = [r.resolve() for r in roots]
+        self.figures = figures
+        self.error: BaseException | None = None  # what ``figures`` raised, re-raised by render_pdf
 
     def make(self):
-        from weasyprint.urls import FatalURLFetchingError, URLFetcher
+        from weasyprint.urls import FatalURLFetchingError, URLFetcher, URLFetcherResponse
 
-        roots = self.roots
+        outer = self
 
         class _Fetcher(URLFetcher):
             def fetch(self, url, headers=None):
                 if url.startswith("data:"):
                     return super().fetch(url, headers)
+                if url.startswith(FIGURE_URL) and outer.figures is not None:
+                    try:
+                        svg = outer.figures(url[len(FIGURE_URL):])
+                    except BaseException as exc:
+                        outer.error = exc
+                        raise FatalURLFetchingError(f"figure {url} failed") from exc
+                    return URLFetcherResponse(url, body=svg.encode("utf-8"), headers={"Content-Type": "image/svg+xml"})
                 if url.startswith("file://"):
                     from urllib.parse import unquote, urlparse
 
                     path = Path(unquote(urlparse(url).path)).resolve()
-                    if any(path.is_relative_to(r) for r in roots) and path.is_file():
+                    if any(path.is_relative_to(r) for r in outer.roots) and path.is_file():
                         return super().fetch(url, headers)
                     raise FatalURLFetchingError(f"asset not found or outside the allowed folders: {path}")
                 raise FatalURLFetchingError(f"network URL refused: {url}")
@@ -296,18 +310,23 @@ def svg_as_images(html_text: str) -> str:
 
 
 def render_pdf(html_text: str, base_dir: Path, allowed: list[Path],
-               files: list[tuple[str, bytes, str, str]] = (), when: dt.datetime | None = None) -> bytes:
-    """Lay the HTML out as PDF/A-3u with ``files`` attached."""
+               files: list[tuple[str, bytes, str, str]] = (), when: dt.datetime | None = None,
+               figures: Callable[[str], str] | None = None) -> bytes:
+    """Lay the HTML out as PDF/A-3u with ``files`` attached; ``<img src="pjreport-figure:NAME">``
+    is ``figures(NAME)``, asked for only when the layout reaches it."""
     import weasyprint
     from weasyprint.urls import FatalURLFetchingError
 
-    fetcher = RestrictedFetcher([templates_dir(), *allowed]).make()
+    restricted = RestrictedFetcher([templates_dir(), *allowed], figures)
+    fetcher = restricted.make()
     when = when or pdf_timestamp("")
     try:
         with pinned_epoch(when):
             doc = weasyprint.HTML(string=svg_as_images(html_text), base_url=str(base_dir) + os.sep, url_fetcher=fetcher)
             return doc.write_pdf(pdf_variant="pdf/a-3u", attachments=attachments(list(files), when))
     except FatalURLFetchingError as exc:
+        if restricted.error is not None:
+            raise restricted.error from None
         raise InputError(f"report asset refused: {exc}",
                          hint="reports may use only data: URLs and files in the project folder") from None
 

@@ -15,6 +15,7 @@ import time
 from typing import Any
 
 import numpy as np
+from markupsafe import Markup
 
 from pjreport import __version__
 from pjreport import figures
@@ -294,6 +295,32 @@ def sensitivity_figure(loaded, registry, results: dict) -> dict[str, Any]:
             "sensitivity": rows}
 
 
+_FIGURE_NAMES = ("envelopes", "components", "normal")  # the figures of plot_figures
+
+
+def _hole(name: str) -> str:
+    from pjreport.render import FIGURE_URL
+
+    return f'<img class="svg" alt="figure" src="{FIGURE_URL}{name}">'
+
+
+def figure_placeholders(outcome) -> dict[str, Any]:
+    """What :func:`plot_figures` returns, with ``<img src="pjreport-figure:NAME">`` for each figure:
+    the page is laid out while the figures are drawn (see :func:`render`)."""
+    i = figures.normal_stress_station(outcome, outcome.representative_index)
+    holes = {name: Markup(_hole(name)) for name in _FIGURE_NAMES}
+    return {**holes, "normal": holes["normal"] if i is not None else None,
+            "normal_at_m": float(outcome.stations_m[i]) if i is not None else None}
+
+
+def fill_figures(page: str, drawn: dict[str, Any]) -> str:
+    """The page with each placeholder of :func:`figure_placeholders` replaced by its inline SVG."""
+    for name in _FIGURE_NAMES:
+        if drawn.get(name) is not None:
+            page = page.replace(_hole(name), str(drawn[name]), 1)
+    return page
+
+
 def figure_context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
     return {**plot_figures(loaded, registry, outcome, results), **sensitivity_figure(loaded, registry, results)}
 
@@ -388,18 +415,31 @@ def warm_up_weasyprint() -> None:
 def render(loaded, registry, outcome, results: dict, want_pdf: bool) -> tuple[str, bytes | None]:
     """HTML and PDF. The two cores share the work: one forked child draws the result figures,
     another runs the sensitivity and the report-section plugins, while this process starts
-    WeasyPrint; then the page is laid out here."""
+    WeasyPrint. The page is rendered with placeholders for the result figures, and WeasyPrint
+    asks for each figure only when its layout gets there (about the middle of the report),
+    so the drawing overlaps with the parsing and styling of the page."""
     from pjreport import background
+    from pjreport.results import dumps
 
     plots = background.start(plot_figures, loaded, registry, outcome, results)
     others = background.start(sensitivity_and_sections, loaded, registry, outcome, results)
     if want_pdf:
         warm_up_weasyprint()
     tornado, extra = others()
-    ctx = context(loaded, registry, outcome, results, fig={**plots(), **tornado}, extra=extra)
-    html_text = render_html(ctx)
+    ctx = context(loaded, registry, outcome, results, fig={**figure_placeholders(outcome), **tornado}, extra=extra)
+    # figure text comes from the results and the project file: its characters join the font subset
+    page = render_html(ctx, more_text=dumps(results) + loaded.raw.decode("utf-8"))
+    drawn: dict[str, Any] = {}
+
+    def figure(name: str) -> str:
+        if not drawn:
+            drawn.update(plots())
+        return str(drawn[name])
+
     pdf = None
     if want_pdf:
-        pdf = render_pdf(html_text, loaded.directory, [loaded.directory],
-                         files=attachment_files(loaded, results), when=pdf_timestamp(ctx["date"]))
-    return html_text, pdf
+        pdf = render_pdf(page, loaded.directory, [loaded.directory], files=attachment_files(loaded, results),
+                         when=pdf_timestamp(ctx["date"]), figures=figure)
+    if not drawn:
+        drawn.update(plots())
+    return fill_figures(page, drawn), pdf
