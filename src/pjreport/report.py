@@ -15,6 +15,7 @@ import time
 from typing import Any
 
 import numpy as np
+from markupsafe import Markup
 
 from pjreport import __version__
 from pjreport import figures
@@ -272,24 +273,61 @@ def station_rows(outcome, results: dict, every_m: float | None = None) -> list[d
 
 
 # ------------------------------------------------------------------------ figures, sensitivity
-def figure_context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
-    from pjreport import sensitivity
-
+def plot_figures(loaded, registry, outcome, results: dict) -> dict[str, Any]:
+    """The figures drawn from the results alone: envelopes, components, normal stress."""
     p = loaded.model
     jack = p.machine.main_jack_capacity
     normal = figures.normal_stress_figure(outcome, outcome.representative_index)
-    base = {k: env["max_force_kN"] for k, env in results["envelopes"].items()}
-    rows = sensitivity.tornado(loaded, registry, base)
-    sur = sensitivity.surrogate(p, registry)
-    best = sensitivity.for_envelope(rows, "best")
     return {
         "envelopes": figures.envelope_figure(results, p.pipe.allowable_jacking_force / 1e3, jack / 1e3 if jack else None),
         "components": figures.components_figure(results, "best"),
         "normal": normal[0] if normal else None, "normal_at_m": normal[1] if normal else None,
-        "tornado": figures.tornado_figure(best, results["envelopes"]["best"]["max_force_kN"], "best estimate"),
-        "sensitivity": rows,
-        "sensitivity_surrogate": sur,
     }
+
+
+def sensitivity_figure(loaded, registry, results: dict) -> dict[str, Any]:
+    """The sensitivity reruns (see :mod:`pjreport.sensitivity`), their table rows and tornado figure."""
+    from pjreport import sensitivity
+
+    base = {k: env["max_force_kN"] for k, env in results["envelopes"].items()}
+    rows = sensitivity.tornado(loaded, registry, base)
+    best = sensitivity.for_envelope(rows, "best")
+    return {"tornado": figures.tornado_figure(best, results["envelopes"]["best"]["max_force_kN"], "best estimate"),
+            "sensitivity": rows, "sensitivity_surrogate": sensitivity.surrogate(loaded.model, registry)}
+
+
+_FIGURE_NAMES = ("envelopes", "components", "normal")  # the figures of plot_figures
+
+
+def _hole(name: str) -> str:
+    from pjreport.render import FIGURE_URL
+
+    return f'<img class="svg" alt="figure" src="{FIGURE_URL}{name}">'
+
+
+def figure_placeholders(outcome) -> dict[str, Any]:
+    """What :func:`plot_figures` returns, with ``<img src="pjreport-figure:NAME">`` for each figure:
+    the page is laid out while the figures are drawn (see :func:`render`)."""
+    i = figures.normal_stress_station(outcome, outcome.representative_index)
+    holes = {name: Markup(_hole(name)) for name in _FIGURE_NAMES}
+    return {**holes, "normal": holes["normal"] if i is not None else None,
+            "normal_at_m": float(outcome.stations_m[i]) if i is not None else None}
+
+
+def fill_figures(page: str, drawn: dict[str, Any]) -> str:
+    """The page with each placeholder of :func:`figure_placeholders` replaced by its inline SVG."""
+    for name in _FIGURE_NAMES:
+        if drawn.get(name) is not None:
+            page = page.replace(_hole(name), str(drawn[name]), 1)
+    return page
+
+
+def figure_context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
+    return {**plot_figures(loaded, registry, outcome, results), **sensitivity_figure(loaded, registry, results)}
+
+
+def sensitivity_and_sections(loaded, registry, outcome, results: dict) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    return sensitivity_figure(loaded, registry, results), plugin_sections(loaded, registry, outcome, results)
 
 
 # ------------------------------------------------------------------------ plugin sections, provenance
@@ -323,15 +361,17 @@ def toc(extra: list[dict]) -> list[dict[str, str]]:
 
 
 # ------------------------------------------------------------------------ the context
-def context(loaded, registry, outcome, results: dict, fig: dict | None = None) -> dict[str, Any]:
-    """The template's data; ``fig`` is :func:`figure_context` when already computed."""
+def context(loaded, registry, outcome, results: dict, fig: dict | None = None,
+            extra: list[dict] | None = None) -> dict[str, Any]:
+    """The template's data; ``fig`` is :func:`figure_context` and ``extra`` :func:`plugin_sections`
+    when already computed."""
     p = loaded.model
     i = outcome.representative_index
     date = build_date(p)
     raw_text = loaded.raw.decode("utf-8")
     inputs = input_rows(p, loaded.data, raw_text)
     assumption_list, aref = assumptions(inputs)
-    extra = plugin_sections(loaded, registry, outcome, results)
+    extra = extra if extra is not None else plugin_sections(loaded, registry, outcome, results)
     cited = cited_text(outcome, results)
     return {
         "p": p, "title": p.report.title, "version": __version__, "date": date, "paper": p.report.paper,
@@ -374,15 +414,33 @@ def warm_up_weasyprint() -> None:
 
 
 def render(loaded, registry, outcome, results: dict, want_pdf: bool) -> tuple[str, bytes | None]:
+    """HTML and PDF. The two cores share the work: one forked child draws the result figures,
+    another runs the sensitivity and the report-section plugins, while this process starts
+    WeasyPrint. The page is rendered with placeholders for the result figures, and WeasyPrint
+    asks for each figure only when its layout gets there (about the middle of the report),
+    so the drawing overlaps with the parsing and styling of the page."""
     from pjreport import background
+    from pjreport.results import dumps
 
-    figs = background.start(figure_context, loaded, registry, outcome, results)
+    plots = background.start(plot_figures, loaded, registry, outcome, results)
+    others = background.start(sensitivity_and_sections, loaded, registry, outcome, results)
     if want_pdf:
         warm_up_weasyprint()
-    ctx = context(loaded, registry, outcome, results, fig=figs())
-    html_text = render_html(ctx)
+    tornado, extra = others()
+    ctx = context(loaded, registry, outcome, results, fig={**figure_placeholders(outcome), **tornado}, extra=extra)
+    # figure text comes from the results and the project file: its characters join the font subset
+    page = render_html(ctx, more_text=dumps(results) + loaded.raw.decode("utf-8"))
+    drawn: dict[str, Any] = {}
+
+    def figure(name: str) -> str:
+        if not drawn:
+            drawn.update(plots())
+        return str(drawn[name])
+
     pdf = None
     if want_pdf:
-        pdf = render_pdf(html_text, loaded.directory, [loaded.directory],
-                         files=attachment_files(loaded, results), when=pdf_timestamp(ctx["date"]))
-    return html_text, pdf
+        pdf = render_pdf(page, loaded.directory, [loaded.directory], files=attachment_files(loaded, results),
+                         when=pdf_timestamp(ctx["date"]), figures=figure)
+    if not drawn:
+        drawn.update(plots())
+    return fill_figures(page, drawn), pdf
