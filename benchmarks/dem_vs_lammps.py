@@ -405,8 +405,11 @@ def scaling(args) -> dict:
         sim.prm[S.P_ALPHA] = 0.7
         sim.run(args.heal_steps, threads=args.threads)          # heal cuts and seams
         start_state(sim)
-        sim.run(args.warmup, threads=args.threads)
+        # the bed re-settles after the history reset (slip, many rebuilds): time the
+        # same later window for every size
+        sim.run(max(args.warmup, args.scaling_warmup), threads=args.threads)
         steps = args.steps
+        rb0 = sim.n_rebuilds
         with progress_bar() as pb:
             t = pb.add_task(f"scaling N={sim.n_particles}", total=steps)
             t0 = time.perf_counter()
@@ -422,7 +425,10 @@ def scaling(args) -> dict:
                "cpu_ns_per_particle_step": cpu / (sim.n_particles * steps) * 1e9,
                "particle_steps_per_s": sim.n_particles * steps / el,
                "mean_coordination": float(z.mean()), "threads": args.threads,
-               "rebuilds": sim.n_rebuilds, "loadavg_1min_before": load0}
+               "rebuilds": sim.n_rebuilds, "rebuilds_timed": sim.n_rebuilds - rb0,
+               "steps_per_rebuild": steps / max(1, sim.n_rebuilds - rb0),
+               "wall_contacts_per_particle": len(sim.wall_contacts()["i"]) / sim.n_particles,
+               "loadavg_1min_before": load0}
         err.print(row)
         out["rows"].append(row)
     for key in ("ns_per_particle_step", "cpu_ns_per_particle_step"):
@@ -444,6 +450,8 @@ def main(argv=None) -> int:
     ap.add_argument("--tiles", type=float, nargs="+", default=[0.25, 1, 4, 10],
                     help="--scaling: fractions/multiples of the 20k bed (default 0.25 1 4 10)")
     ap.add_argument("--heal-steps", type=int, default=2000, help="--scaling: damped steps before timing")
+    ap.add_argument("--scaling-warmup", type=int, default=2000,
+                    help="--scaling: untimed undamped steps after the history reset (default 2000)")
     ap.add_argument("--threads", type=int, default=1, help="threads for --scaling")
     ap.add_argument("--workdir", help="keep beds, data files and LAMMPS logs here")
     ap.add_argument("--resettle", action="store_true", help="ignore a cached settled bed")

@@ -43,9 +43,38 @@ from .state import (I_FAILSTEP, I_MODEL, I_NBLK, I_NOTENSION, I_NPAIR, I_NWC, I_
 from .walls import update_walls
 
 
+@njit(cache=True, error_model="numpy")
+def balance_blocks(ptr, tptr, wptr, bstart):
+    """Cut the particles into ``len(bstart) - 1`` contiguous blocks of about equal work
+    (estimated from the list: per particle 1, per own-row pair 2, per transposed
+    pair 0.5, per wall candidate 3): the threads' contiguous shares of the blocks are
+    then balanced.  A pure function of the lists, so results stay independent of the
+    thread count and of save/load."""
+    n = ptr.shape[0] - 1
+    nblk = bstart.shape[0] - 1
+    work = np.empty(n)
+    total = 0.0
+    for i in range(n):
+        work[i] = (1.0 + 2.0 * (ptr[i + 1] - ptr[i]) + 0.5 * (tptr[i + 1] - tptr[i])
+                   + 3.0 * (wptr[i + 1] - wptr[i]))
+        total += work[i]
+    bstart[0] = 0
+    b = 1
+    acc = 0.0
+    for i in range(n):
+        acc += work[i]
+        while b < nblk and acc >= total * b / nblk:
+            bstart[b] = i + 1
+            b += 1
+    while b <= nblk:
+        bstart[b] = n
+        b += 1
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
-def pair_pass(P, C, prm, model, no_tension, nblk, blk_ov):
-    """Evaluate every disc-disc pair of the Verlet list (writes per-contact results)."""
+def pair_pass(P, C, prm, model, no_tension, bstart, blk_ov):
+    """Evaluate every disc-disc pair of the Verlet list: writes per-contact results and
+    each particle's sums over its own CSR row into ``P.fx, P.fy, P.tq``."""
     n = P.x.shape[0]
     dt = prm[P_DT]
     kn = prm[P_KN]
@@ -71,12 +100,19 @@ def pair_pass(P, C, prm, model, no_tension, nblk, blk_ov):
     fcy = C.fcy
     tqi = C.tqi
     tqj = C.tqj
+    rfx = P.fx
+    rfy = P.fy
+    rtq = P.tq
     lammps = model == 1
+    nblk = bstart.shape[0] - 1
     for b in prange(nblk):
-        lo = b * n // nblk
-        hi = (b + 1) * n // nblk
+        lo = bstart[b]
+        hi = bstart[b + 1]
         ovr = 0.0
         for i in range(lo, hi):
+            sfx = 0.0
+            sfy = 0.0
+            stq = 0.0
             xi = x[i]
             yi = y[i]
             ri = r[i]
@@ -127,18 +163,27 @@ def pair_pass(P, C, prm, model, no_tension, nblk, blk_ov):
                 hya[k] = hy
                 fcx[k] = fx
                 fcy[k] = fy
-                tqi[k] = -ai * cross
+                ti = -ai * cross
+                tqi[k] = ti
                 tqj[k] = -aj * cross
-                q = ov / min(ri, r[j])
-                if q > ovr:
-                    ovr = q
+                sfx += fx
+                sfy += fy
+                stq += ti
+                rmin = min(ri, r[j])
+                if ov > ovr * rmin:  # divide only for a new maximum
+                    ovr = ov / rmin
+            # own-row sums (the particle pass adds the transposed contacts)
+            rfx[i] = sfx
+            rfy[i] = sfy
+            rtq[i] = stq
         blk_ov[b] = ovr
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def particle_pass(P, C, WC, W, prm, model, no_tension, nblk, has_bonds,
+def particle_pass(P, C, WC, W, prm, model, no_tension, bstart, has_bonds,
                   blk_disp2, blk_ke, blk_ov):
-    """Gather forces per particle (own row +, transpose -, walls, bonds) and integrate."""
+    """Gather forces per particle (own-row sums of the pair pass, transpose -, walls,
+    bonds) and integrate."""
     n = P.x.shape[0]
     dt = prm[P_DT]
     gx = prm[P_GX]
@@ -150,10 +195,8 @@ def particle_pass(P, C, WC, W, prm, model, no_tension, nblk, has_bonds,
     vy = P.vy
     w = P.w
     r = P.r
-    ptr = C.ptr
     fcx = C.fcx
     fcy = C.fcy
-    tqi = C.tqi
     tqj = C.tqj
     tptr = C.tptr
     tidx = C.tidx
@@ -182,20 +225,17 @@ def particle_pass(P, C, WC, W, prm, model, no_tension, nblk, has_bonds,
     lammps = model == 1
     # NB: arrays are bound to locals -- writes through a namedtuple attribute inside
     # prange are lost (numba 0.68 parfor lowering).
+    nblk = bstart.shape[0] - 1
     for b in prange(nblk):
-        lo = b * n // nblk
-        hi = (b + 1) * n // nblk
+        lo = bstart[b]
+        hi = bstart[b + 1]
         dmax = 0.0
         ke = 0.0
         ovr = 0.0
         for i in range(lo, hi):
-            fx = 0.0
-            fy = 0.0
-            t = 0.0
-            for k in range(ptr[i], ptr[i + 1]):
-                fx += fcx[k]
-                fy += fcy[k]
-                t += tqi[k]
+            fx = pfx[i]  # own-row sums from the pair pass
+            fy = pfy[i]
+            t = ptq[i]
             for q in range(tptr[i], tptr[i + 1]):
                 k = tidx[q]
                 fx -= fcx[k]
@@ -277,19 +317,28 @@ def particle_pass(P, C, WC, W, prm, model, no_tension, nblk, has_bonds,
 @njit(cache=True, error_model="numpy")
 def run_steps(P, C, WC, W, WI, B, BI, BJ, CL, CPTR, CIDX, prm, ip, nsteps):
     """Advance ``nsteps`` steps.  Returns the number of steps done; ``ip[I_STATUS]``
-    tells why it stopped early (capacity needed or blow-up)."""
+    tells why it stopped early (capacity needed or blow-up).
+
+    ``B`` (bonds) and ``CL`` (clumps) are ``None`` when the model has none: numba then
+    prunes those branches before typing, so a model without bonds or clumps never
+    compiles their kernels (first-call compile time)."""
     nblk = ip[I_NBLK]
     model = ip[I_MODEL]
     no_tension = ip[I_NOTENSION] != 0
     dt = prm[P_DT]
     half2 = (0.5 * prm[P_SKIN]) ** 2
+    bstart = np.zeros(nblk + 1, np.int64)
+    if ip[I_VALID] != 0:
+        balance_blocks(C.ptr, C.tptr, WC.ptr, bstart)
     blk_disp2 = np.zeros(nblk)
     blk_ke = np.zeros(nblk)
     blk_ov = np.zeros(nblk)
-    ncl = CL.shape[0]
+    ncl = 0
+    if CL is not None:
+        ncl = CL.shape[0]
     cdisp2 = np.zeros(ncl)
     cke = np.zeros(ncl)
-    has_bonds = B.shape[0] > 0
+    has_bonds = B is not None
     ip[I_STATUS] = ST_OK
     for s in range(nsteps):
         if ip[I_VALID] == 0:
@@ -297,10 +346,11 @@ def run_steps(P, C, WC, W, WI, B, BI, BJ, CL, CPTR, CIDX, prm, ip, nsteps):
             if st != ST_OK:
                 ip[I_STATUS] = st
                 return s
-        pair_pass(P, C, prm, model, no_tension, nblk, blk_ov)
-        if has_bonds:
+            balance_blocks(C.ptr, C.tptr, WC.ptr, bstart)
+        pair_pass(P, C, prm, model, no_tension, bstart, blk_ov)
+        if B is not None:
             bond_forces(P, B, BI, BJ, dt)
-        particle_pass(P, C, WC, W, prm, model, no_tension, nblk, has_bonds,
+        particle_pass(P, C, WC, W, prm, model, no_tension, bstart, has_bonds,
                       blk_disp2, blk_ke, blk_ov)
         ke = 0.0
         dmax2 = 0.0
@@ -311,7 +361,7 @@ def run_steps(P, C, WC, W, WI, B, BI, BJ, CL, CPTR, CIDX, prm, ip, nsteps):
                 dmax2 = blk_disp2[b]
             if blk_ov[b] > ovmax:
                 ovmax = blk_ov[b]
-        if ncl > 0:
+        if CL is not None:
             clump_pass(P, CL, CPTR, CIDX, dt, prm[P_GX], prm[P_GY], prm[P_ALPHA], cdisp2, cke)
             for c in range(ncl):
                 ke += cke[c]

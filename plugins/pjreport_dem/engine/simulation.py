@@ -464,20 +464,13 @@ class Simulation:
             self.BJ = np.ascontiguousarray(new[self.BJ[kb]])
         # disc-disc list (CSR rows keep their order; partner indices renumbered)
         C = self.C
-        npair = int(C.ptr[n])
         ci = np.repeat(np.arange(n), np.diff(C.ptr))
-        cj = C.cj[:npair].astype(np.int64)
+        cj = C.cj[:ci.size].astype(np.int64)
         kc = keep[ci] & keep[cj]
+        upd, ptr = _compact_csr(C, ("hx", "hy", "fcx", "fcy", "tqi", "tqj"), ci, kc, new, nk)
         m = int(kc.sum())
-        upd = {}
-        for k in ("hx", "hy", "fcx", "fcy", "tqi", "tqj"):
-            a = np.zeros_like(getattr(C, k))
-            a[:m] = getattr(C, k)[:npair][kc]
-            upd[k] = a
         cj2 = np.zeros_like(C.cj)
         cj2[:m] = new[cj[kc]]
-        ptr = np.zeros(nk + 1, np.int64)
-        ptr[1:] = np.cumsum(np.bincount(new[ci[kc]], minlength=nk))
         tptr = np.zeros(nk + 1, np.int64)
         tptr[1:] = np.cumsum(np.bincount(cj2[:m], minlength=nk))
         tidx = np.zeros_like(C.tidx)
@@ -485,17 +478,10 @@ class Simulation:
         self.C = C._replace(ptr=ptr, cj=cj2, tptr=tptr, tidx=tidx, **upd)
         # disc-wall candidates
         WC = self.WC
-        nwc = int(WC.ptr[n])
         wi = np.repeat(np.arange(n), np.diff(WC.ptr))
         kw = keep[wi]
+        upd, wptr = _compact_csr(WC, ("ww", "hx", "hy", "fx", "fy", "touch"), wi, kw, new, nk)
         mw = int(kw.sum())
-        upd = {}
-        for k in ("ww", "hx", "hy", "fx", "fy", "touch"):
-            a = np.zeros_like(getattr(WC, k))
-            a[:mw] = getattr(WC, k)[:nwc][kw]
-            upd[k] = a
-        wptr = np.zeros(nk + 1, np.int64)
-        wptr[1:] = np.cumsum(np.bincount(new[wi[kw]], minlength=nk))
         self.WC = WC._replace(ptr=wptr, **upd)
         self.ip[S.I_NPAIR] = m
         self.ip[S.I_NWC] = mw
@@ -560,8 +546,11 @@ class Simulation:
         chunk = chunk or n_steps
         while done < n_steps:
             todo = min(chunk, n_steps - done)
-            k = run_steps(self.P, self.C, self.WC, self.W, self.WI, self.B, self.BI, self.BJ,
-                          self.CL, self.CPTR, self.CIDX, self.prm, self.ip, todo)
+            # None: no bonds / clumps -> their kernels are not compiled (see run_steps)
+            k = run_steps(self.P, self.C, self.WC, self.W, self.WI,
+                          self.B if self.B.shape[0] else None, self.BI, self.BJ,
+                          self.CL if self.CL.shape[0] else None, self.CPTR, self.CIDX,
+                          self.prm, self.ip, todo)
             done += k
             st = self.ip[S.I_STATUS]
             if st == S.ST_NEED_PAIRS:
@@ -684,3 +673,18 @@ class Simulation:
                     [sim.W, np.zeros((sim.W.shape[0], S.W_NCOL - sim.W.shape[1]))]))
             sim._next_pid = int(meta["next_pid"])
         return sim
+
+
+def _compact_csr(nt, fields, rows, keep, new, nk):
+    """Keep the entries ``keep`` of a CSR list (entry rows ``rows``, renumbered by
+    ``new`` into ``nk`` rows): returns the compacted per-entry arrays (capacity kept)
+    and the new row pointer."""
+    m = int(keep.sum())
+    upd = {}
+    for k in fields:
+        a = np.zeros_like(getattr(nt, k))
+        a[:m] = getattr(nt, k)[:rows.size][keep]
+        upd[k] = a
+    ptr = np.zeros(nk + 1, np.int64)
+    ptr[1:] = np.cumsum(np.bincount(new[rows[keep]], minlength=nk))
+    return upd, ptr
