@@ -265,6 +265,9 @@ from pjreport_dem.engine import Simulation
 sim = Simulation(kn=1e6, ks=3e5, mu=0.5, gamma_n=100.0, dt=1e-6, model="lammps")
 sim.add_discs([0.0, 0.0021], [0.0011, 0.0011], [1e-3, 1e-3], 2650.0)
 sim.add_wall((-1.0, 0.0), (1.0, 0.0))
+if {full}:  # a clump and a bond: their kernels compile only for models that have them
+    sim.add_clump([0.0, 0.0012], [0.005, 0.005], [1e-3, 1e-3], 2650.0)
+    sim.add_parallel_bond(0, 1, kn=1e10, ks=1e10, tensile_strength=1e15, cohesion=1e15)
 t1 = time.perf_counter()
 c1 = time.process_time()
 sim.run(10)
@@ -276,19 +279,24 @@ print(t1 - t0, t2 - t1, time.process_time() - c1)
 def compile_time() -> dict:
     """First-call compile time with an empty numba cache (subprocess), and the
     load-from-cache time of a second process."""
+    def first_call(full: bool, cache_dir: str) -> list[float]:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
+        code = COMPILE_SNIPPET.format(src=str(ROOT / "src"), plugins=str(ROOT / "plugins"), full=full)
+        with err.status("measuring numba first-call compile time ..."):
+            p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+        if p.returncode != 0:
+            raise SystemExit(p.stderr)
+        return [float(v) for v in p.stdout.split()]
+
     with tempfile.TemporaryDirectory() as d:
-        env = dict(os.environ, NUMBA_CACHE_DIR=d)
-        code = COMPILE_SNIPPET.format(src=str(ROOT / "src"), plugins=str(ROOT / "plugins"))
-        out = []
-        for _ in range(2):
-            with err.status("measuring numba first-call compile time (empty cache) ..."):
-                p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
-            if p.returncode != 0:
-                raise SystemExit(p.stderr)
-            out.append([float(v) for v in p.stdout.split()])
+        out = [first_call(False, d), first_call(False, d)]     # empty cache, then from it
+    with tempfile.TemporaryDirectory() as d:
+        out.append(first_call(True, d))                        # empty cache, clumps + bonds
     # wall time and CPU time (the latter is robust to a shared, overloaded machine)
     return {"first_call_compile_s": out[0][1], "first_call_compile_cpu_s": out[0][2],
             "import_s": out[0][0], "cached_first_call_s": out[1][1],
+            "first_call_compile_with_clumps_bonds_s": out[2][1],
+            "first_call_compile_with_clumps_bonds_cpu_s": out[2][2],
             "loadavg_1min": os.getloadavg()[0]}
 
 

@@ -42,6 +42,14 @@ from .state import (I_FAILSTEP, I_MODEL, I_NBLK, I_NOTENSION, I_NPAIR, I_NWC, I_
                     W_KN, W_KS, W_MU, W_P0X, W_P0Y, W_P1X, W_P1Y, W_VX, W_VY)
 from .walls import update_walls
 
+# Only explicit prange loops are parallelised: no array-expression, reduction, setitem
+# or fusion passes to run (less first-call compile time, same code for the loops).
+# (a function: numba consumes the dict it is given)
+def _prange_only() -> dict:
+    return {"comprehension": False, "prange": True, "setitem": False, "reduction": False,
+            "numpy": False, "stencil": False, "fusion": False, "inplace_binop": False}
+
+
 
 @njit(cache=True, error_model="numpy")
 def balance_blocks(ptr, tptr, wptr, bstart):
@@ -71,7 +79,7 @@ def balance_blocks(ptr, tptr, wptr, bstart):
         b += 1
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=_prange_only(), error_model="numpy")
 def pair_pass(P, C, prm, model, no_tension, bstart, blk_ov):
     """Evaluate every disc-disc pair of the Verlet list: writes per-contact results and
     each particle's sums over its own CSR row into ``P.fx, P.fy, P.tq``."""
@@ -109,22 +117,26 @@ def pair_pass(P, C, prm, model, no_tension, bstart, blk_ov):
         lo = bstart[b]
         hi = bstart[b + 1]
         ovr = 0.0
-        for i in range(lo, hi):
+        for ii in range(lo, hi):
+            i = ii  # signed, for i + 1
+            iu = np.uint64(ii)  # unsigned index: no wrap-around code
             sfx = 0.0
             sfy = 0.0
             stq = 0.0
-            xi = x[i]
-            yi = y[i]
-            ri = r[i]
-            vxi = vx[i]
-            vyi = vy[i]
-            wi = w[i]
-            imi = inv_m[i]
-            mui = pmu[i]
+            xi = x[iu]
+            yi = y[iu]
+            ri = r[iu]
+            vxi = vx[iu]
+            vyi = vy[iu]
+            wi = w[iu]
+            imi = inv_m[iu]
+            mui = pmu[iu]
             if mui < 0.0:
                 mui = mu
-            for k in range(ptr[i], ptr[i + 1]):
-                j = cj[k]
+            for kk in range(ptr[iu], ptr[i + 1]):
+                # unsigned indices: numba emits no negative-index wrap-around code
+                k = np.uint64(kk)
+                j = np.uint64(cj[k])
                 dx = xi - x[j]
                 dy = yi - y[j]
                 rs = ri + r[j]
@@ -173,13 +185,13 @@ def pair_pass(P, C, prm, model, no_tension, bstart, blk_ov):
                 if ov > ovr * rmin:  # divide only for a new maximum
                     ovr = ov / rmin
             # own-row sums (the particle pass adds the transposed contacts)
-            rfx[i] = sfx
-            rfy[i] = sfy
-            rtq[i] = stq
+            rfx[iu] = sfx
+            rfy[iu] = sfy
+            rtq[iu] = stq
         blk_ov[b] = ovr
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, parallel=_prange_only(), error_model="numpy")
 def particle_pass(P, C, WC, W, prm, model, no_tension, bstart, has_bonds,
                   blk_disp2, blk_ke, blk_ov):
     """Gather forces per particle (own-row sums of the pair pass, transpose -, walls,
@@ -232,23 +244,25 @@ def particle_pass(P, C, WC, W, prm, model, no_tension, bstart, has_bonds,
         dmax = 0.0
         ke = 0.0
         ovr = 0.0
-        for i in range(lo, hi):
-            fx = pfx[i]  # own-row sums from the pair pass
-            fy = pfy[i]
-            t = ptq[i]
-            for q in range(tptr[i], tptr[i + 1]):
-                k = tidx[q]
+        for ii in range(lo, hi):
+            i = ii  # signed, for i + 1
+            iu = np.uint64(ii)  # unsigned index: no wrap-around code
+            fx = pfx[iu]  # own-row sums from the pair pass
+            fy = pfy[iu]
+            t = ptq[iu]
+            for q in range(tptr[iu], tptr[i + 1]):
+                k = np.uint64(tidx[np.uint64(q)])  # unsigned: no wrap-around code
                 fx -= fcx[k]
                 fy -= fcy[k]
                 t += tqj[k]
-            for k in range(wptr[i], wptr[i + 1]):
-                wl = ww[k]
-                cx, cy = segment_closest(x[i], y[i], W[wl, W_P0X], W[wl, W_P0Y],
+            for k in range(wptr[iu], wptr[i + 1]):
+                wl = np.uint64(ww[k])
+                cx, cy = segment_closest(x[iu], y[iu], W[wl, W_P0X], W[wl, W_P0Y],
                                          W[wl, W_P1X], W[wl, W_P1Y])
-                dx = x[i] - cx
-                dy = y[i] - cy
+                dx = x[iu] - cx
+                dy = y[iu] - cy
                 d2 = dx * dx + dy * dy
-                ri = r[i]
+                ri = r[iu]
                 if d2 >= ri * ri:
                     whx[k] = 0.0
                     why[k] = 0.0
@@ -261,13 +275,13 @@ def particle_pass(P, C, WC, W, prm, model, no_tension, bstart, has_bonds,
                 ny = dy / d
                 ov = ri - d
                 ai = ri if lammps else ri - 0.5 * ov
-                meff = pm[i]
+                meff = pm[iu]
                 wkn = W[wl, W_KN]
                 wks = W[wl, W_KS]
                 cn = damping_coeff(meff, wkn, W[wl, W_GN], W[wl, W_BN])
                 ct = damping_coeff(meff, wks, W[wl, W_GT], W[wl, W_BS])
                 cfx, cfy, cross, hx, hy = linear_contact(
-                    nx, ny, ov, vx[i] - W[wl, W_VX], vy[i] - W[wl, W_VY], w[i], 0.0, ai, 0.0,
+                    nx, ny, ov, vx[iu] - W[wl, W_VX], vy[iu] - W[wl, W_VY], w[iu], 0.0, ai, 0.0,
                     whx[k], why[k], wkn, wks, W[wl, W_MU], cn, ct, dt, model, no_tension)
                 whx[k] = hx
                 why[k] = hy
@@ -280,34 +294,34 @@ def particle_pass(P, C, WC, W, prm, model, no_tension, bstart, has_bonds,
                 if ov / ri > ovr:
                     ovr = ov / ri
             if has_bonds:
-                fx += bfx[i]
-                fy += bfy[i]
-                t += btq[i]
-            pfx[i] = fx
-            pfy[i] = fy
-            ptq[i] = t
-            if body[i] >= 0:
+                fx += bfx[iu]
+                fy += bfy[iu]
+                t += btq[iu]
+            pfx[iu] = fx
+            pfy[iu] = fy
+            ptq[iu] = t
+            if body[iu] >= 0:
                 continue  # clump pebble: moved by clump_pass
-            if fixed[i] == 0:
-                m = pm[i]
+            if fixed[iu] == 0:
+                m = pm[iu]
                 fx += m * gx
                 fy += m * gy
                 if alpha > 0.0:
-                    fx -= alpha * abs(fx) * _sgn(vx[i])
-                    fy -= alpha * abs(fy) * _sgn(vy[i])
-                    t -= alpha * abs(t) * _sgn(w[i])
-                vx[i] += fx * inv_m[i] * dt
-                vy[i] += fy * inv_m[i] * dt
-                w[i] += t * inv_I[i] * dt
-            x[i] += vx[i] * dt
-            y[i] += vy[i] * dt
-            th[i] += w[i] * dt
-            ddx = x[i] - x0[i]
-            ddy = y[i] - y0[i]
+                    fx -= alpha * abs(fx) * _sgn(vx[iu])
+                    fy -= alpha * abs(fy) * _sgn(vy[iu])
+                    t -= alpha * abs(t) * _sgn(w[iu])
+                vx[iu] += fx * inv_m[iu] * dt
+                vy[iu] += fy * inv_m[iu] * dt
+                w[iu] += t * inv_I[iu] * dt
+            x[iu] += vx[iu] * dt
+            y[iu] += vy[iu] * dt
+            th[iu] += w[iu] * dt
+            ddx = x[iu] - x0[iu]
+            ddy = y[iu] - y0[iu]
             d2 = ddx * ddx + ddy * ddy
             if d2 > dmax:
                 dmax = d2
-            ke += 0.5 * (pm[i] * (vx[i] * vx[i] + vy[i] * vy[i]) + pI[i] * w[i] * w[i])
+            ke += 0.5 * (pm[iu] * (vx[iu] * vx[iu] + vy[iu] * vy[iu]) + pI[iu] * w[iu] * w[iu])
         blk_disp2[b] = dmax
         blk_ke[b] = ke
         if ovr > blk_ov[b]:
