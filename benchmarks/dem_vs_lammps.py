@@ -265,6 +265,9 @@ from pjreport_dem.engine import Simulation
 sim = Simulation(kn=1e6, ks=3e5, mu=0.5, gamma_n=100.0, dt=1e-6, model="lammps")
 sim.add_discs([0.0, 0.0021], [0.0011, 0.0011], [1e-3, 1e-3], 2650.0)
 sim.add_wall((-1.0, 0.0), (1.0, 0.0))
+if {full}:  # a clump and a bond: their kernels compile only for models that have them
+    sim.add_clump([0.0, 0.0012], [0.005, 0.005], [1e-3, 1e-3], 2650.0)
+    sim.add_parallel_bond(0, 1, kn=1e10, ks=1e10, tensile_strength=1e15, cohesion=1e15)
 t1 = time.perf_counter()
 c1 = time.process_time()
 sim.run(10)
@@ -276,19 +279,24 @@ print(t1 - t0, t2 - t1, time.process_time() - c1)
 def compile_time() -> dict:
     """First-call compile time with an empty numba cache (subprocess), and the
     load-from-cache time of a second process."""
+    def first_call(full: bool, cache_dir: str) -> list[float]:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
+        code = COMPILE_SNIPPET.format(src=str(ROOT / "src"), plugins=str(ROOT / "plugins"), full=full)
+        with err.status("measuring numba first-call compile time ..."):
+            p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+        if p.returncode != 0:
+            raise SystemExit(p.stderr)
+        return [float(v) for v in p.stdout.split()]
+
     with tempfile.TemporaryDirectory() as d:
-        env = dict(os.environ, NUMBA_CACHE_DIR=d)
-        code = COMPILE_SNIPPET.format(src=str(ROOT / "src"), plugins=str(ROOT / "plugins"))
-        out = []
-        for _ in range(2):
-            with err.status("measuring numba first-call compile time (empty cache) ..."):
-                p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
-            if p.returncode != 0:
-                raise SystemExit(p.stderr)
-            out.append([float(v) for v in p.stdout.split()])
+        out = [first_call(False, d), first_call(False, d)]     # empty cache, then from it
+    with tempfile.TemporaryDirectory() as d:
+        out.append(first_call(True, d))                        # empty cache, clumps + bonds
     # wall time and CPU time (the latter is robust to a shared, overloaded machine)
     return {"first_call_compile_s": out[0][1], "first_call_compile_cpu_s": out[0][2],
             "import_s": out[0][0], "cached_first_call_s": out[1][1],
+            "first_call_compile_with_clumps_bonds_s": out[2][1],
+            "first_call_compile_with_clumps_bonds_cpu_s": out[2][2],
             "loadavg_1min": os.getloadavg()[0]}
 
 
@@ -405,8 +413,11 @@ def scaling(args) -> dict:
         sim.prm[S.P_ALPHA] = 0.7
         sim.run(args.heal_steps, threads=args.threads)          # heal cuts and seams
         start_state(sim)
-        sim.run(args.warmup, threads=args.threads)
+        # the bed re-settles after the history reset (slip, many rebuilds): time the
+        # same later window for every size
+        sim.run(max(args.warmup, args.scaling_warmup), threads=args.threads)
         steps = args.steps
+        rb0 = sim.n_rebuilds
         with progress_bar() as pb:
             t = pb.add_task(f"scaling N={sim.n_particles}", total=steps)
             t0 = time.perf_counter()
@@ -422,7 +433,10 @@ def scaling(args) -> dict:
                "cpu_ns_per_particle_step": cpu / (sim.n_particles * steps) * 1e9,
                "particle_steps_per_s": sim.n_particles * steps / el,
                "mean_coordination": float(z.mean()), "threads": args.threads,
-               "rebuilds": sim.n_rebuilds, "loadavg_1min_before": load0}
+               "rebuilds": sim.n_rebuilds, "rebuilds_timed": sim.n_rebuilds - rb0,
+               "steps_per_rebuild": steps / max(1, sim.n_rebuilds - rb0),
+               "wall_contacts_per_particle": len(sim.wall_contacts()["i"]) / sim.n_particles,
+               "loadavg_1min_before": load0}
         err.print(row)
         out["rows"].append(row)
     for key in ("ns_per_particle_step", "cpu_ns_per_particle_step"):
@@ -444,6 +458,8 @@ def main(argv=None) -> int:
     ap.add_argument("--tiles", type=float, nargs="+", default=[0.25, 1, 4, 10],
                     help="--scaling: fractions/multiples of the 20k bed (default 0.25 1 4 10)")
     ap.add_argument("--heal-steps", type=int, default=2000, help="--scaling: damped steps before timing")
+    ap.add_argument("--scaling-warmup", type=int, default=2000,
+                    help="--scaling: untimed undamped steps after the history reset (default 2000)")
     ap.add_argument("--threads", type=int, default=1, help="threads for --scaling")
     ap.add_argument("--workdir", help="keep beds, data files and LAMMPS logs here")
     ap.add_argument("--resettle", action="store_true", help="ignore a cached settled bed")
