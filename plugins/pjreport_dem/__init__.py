@@ -2,7 +2,17 @@
 
 The engine lives in :mod:`pjreport_dem.engine`; its public entry point is
 :class:`pjreport_dem.engine.Simulation`.  See ``docs/dem.md``.
-"""
-from .engine import Simulation, MeasurementCircle, DEMBlowUpError
 
+The names below are imported lazily (PEP 562): the package is also a pjreport plugin
+(``pjreport calibrate``, the ``[calibration]`` section), and every ``pjreport`` command
+loads the plugins, so importing it must not import numba.
+"""
 __all__ = ["Simulation", "MeasurementCircle", "DEMBlowUpError"]
+
+
+def __getattr__(name):
+    if name in __all__:
+        from . import engine
+
+        return getattr(engine, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

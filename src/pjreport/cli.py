@@ -69,7 +69,9 @@ def fail(exc: PjreportError):
     if STATE["debug"]:
         raise exc
     first, *rest = exc.message.splitlines()
-    err.print(f"[bold red]error:[/] {first}", markup=True, soft_wrap=True)
+    from rich.markup import escape
+
+    err.print(f"[bold red]error:[/] {escape(first)}", markup=True, soft_wrap=True)  # "[calibration]" is text
     for line in rest:
         err.print(f"  {line}", markup=False, soft_wrap=True)
     if exc.hint:

@@ -110,11 +110,13 @@ def css_string(text: Any) -> Markup:
     return Markup('"' + "".join(out) + '"')
 
 
-def jinja_env():
+def jinja_env(extra_dirs: tuple = ()):
+    """The report's jinja2 environment; ``extra_dirs`` (a plugin's own templates) are
+    searched before the core templates, which stay reachable (``report.css``, fonts)."""
     import jinja2
 
     env = jinja2.Environment(
-        loader=jinja2.FileSystemLoader(str(templates_dir())),
+        loader=jinja2.FileSystemLoader([str(d) for d in extra_dirs] + [str(templates_dir())]),
         autoescape=jinja2.select_autoescape(enabled_extensions=("html", "j2"), default=True),
         undefined=jinja2.StrictUndefined,
         trim_blocks=True, lstrip_blocks=True,
@@ -204,10 +206,13 @@ def font_face_css(text: str) -> str:
 FONT_SLOT = "/*@pjreport-font-faces@*/"
 
 
-def render_html(context: dict) -> str:
-    """Render the template, then put the (subset) fonts into its <style>."""
-    env = jinja_env()
-    text = env.get_template("report.html.j2").render(**context, font_slot=Markup(FONT_SLOT))
+def render_html(context: dict, template: str = "report.html.j2", extra_dirs: tuple = ()) -> str:
+    """Render the template, then put the (subset) fonts into its <style>.
+
+    Plugins with a report of their own (e.g. ``pjreport calibrate``) pass their
+    ``template`` and its folder in ``extra_dirs``; filters, fonts and CSS are shared."""
+    env = jinja_env(tuple(extra_dirs))
+    text = env.get_template(template).render(**context, font_slot=Markup(FONT_SLOT))
     return text.replace(FONT_SLOT, font_face_css(_visible_text(text)), 1)
 
 

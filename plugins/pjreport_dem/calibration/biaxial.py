@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -72,6 +72,7 @@ class BiaxialSpec:
     consolidation: Microparameters = PAPER_CONSOLIDATION
     loading: Microparameters = PAPER_LOADING
     stress_tolerance: float = 5e-4              # paper: 0.05 %
+    preconsolidation: float | None = 50e3       # [Pa] frictionless relaxation first (None: off), see preconsolidate
     settle_checks: int = 3
     check_every: int = 200
     max_consolidation_steps: int = 60000
@@ -81,6 +82,9 @@ class BiaxialSpec:
     ramp_steps: int = 10000                     # paper: target rate after 10 000 steps
     record_every: int = 200
     stop_after_peak_drop: float | None = None   # e.g. 0.15: stop once q < 0.85 q_peak
+    post_peak_rate_factor: float = 1.0          # platen speed x this once past the peak (adaptive rate)
+    post_peak_drop: float = 0.05                # "past the peak": q this fraction below q_peak ...
+    post_peak_strain: float = 0.005             # ... and this much axial strain after it
     min_strain_after_peak: float = 0.01
     servo_gain: float = 0.5
     lateral_integral_gain: float = 0.3          # outer PI loop on the lateral servo target
@@ -254,6 +258,26 @@ def consolidate(sim: Simulation, spec: BiaxialSpec, props: Microparameters,
     return out
 
 
+def preconsolidate(sim: Simulation, spec: BiaxialSpec) -> dict | None:
+    """Relax the radius-expansion state, frictionless, to the isotropic stress
+    ``spec.preconsolidation`` (below ``sigma_3``), so that the servo consolidation that
+    follows *loads* the specimen to ``sigma_3`` (paper: "apply a confining stress ... to
+    fully consolidate") instead of unloading it from the expansion stress (~420 kPa for
+    the paper's specimen at n = 0.145 with kn = 1e8 N/m).
+
+    Why (docs/calibration.md 4c): unloading with friction opens the weak contacts and
+    freezes a near-isostatic network (coordination 2.5, 20 % rattlers at 100 kPa against
+    3.8 at 400 kPa), whose modulus grows as ``sqrt(kn sigma_3)``; approached from below,
+    the coordination is 3.5-3.7 at every ``sigma_3`` and E50 depends little on it.
+    Returns the consolidation record, or None when off or not below ``sigma_3``.
+    """
+    pre = spec.preconsolidation
+    if not pre or pre >= spec.sigma3:
+        return None
+    c = spec.consolidation
+    return consolidate(sim, replace(spec, sigma3=pre), Microparameters(c.kn, c.ks, 0.0))
+
+
 def shear(sim: Simulation, spec: BiaxialSpec, progress=None) -> dict:
     """Platen loading at ``spec.axial_strain_rate`` (pattern ramp), lateral servo."""
     w0, h0 = box_size(sim)
@@ -277,8 +301,14 @@ def shear(sim: Simulation, spec: BiaxialSpec, progress=None) -> dict:
         rec["q"].append(s1 - s3)
 
     record()
+    boost_from = None        # step at which the post-peak speed-up started
     while rec["eps_a"][-1] < spec.max_axial_strain:
         v = loading_velocity(spec.pattern, steps, spec.ramp_steps, v_target)
+        if boost_from is not None:
+            # adaptive rate: past the peak (E50 and q_peak recorded at the slow rate), speed
+            # up smoothly over ramp_steps / 5 to post_peak_rate_factor x (residual branch)
+            ramp = max(spec.ramp_steps // 5, 1)
+            v *= 1.0 + (spec.post_peak_rate_factor - 1.0) * min((steps - boost_from) / ramp, 1.0)
         EA.set_wall_velocity(sim, BOTTOM, 0.0, v)
         EA.set_wall_velocity(sim, TOP, 0.0, -v)
         EA.run(sim, spec.record_every)
@@ -294,14 +324,18 @@ def shear(sim: Simulation, spec: BiaxialSpec, progress=None) -> dict:
         q_peak = max(q_peak, rec["q"][-1])
         if progress:
             progress(rec["eps_a"][-1] / spec.max_axial_strain)
+        k = int(np.argmax(rec["q"]))
+        if (boost_from is None and spec.post_peak_rate_factor != 1.0
+                and rec["q"][-1] < (1.0 - spec.post_peak_drop) * q_peak
+                and rec["eps_a"][-1] - rec["eps_a"][k] > spec.post_peak_strain):
+            boost_from = steps
         if spec.stop_after_peak_drop is not None:
-            k = int(np.argmax(rec["q"]))
             if (rec["q"][-1] < (1.0 - spec.stop_after_peak_drop) * q_peak
                     and rec["eps_a"][-1] - rec["eps_a"][k] > spec.min_strain_after_peak):
                 break
     for w in (BOTTOM, TOP):
         EA.freeze_wall(sim, w)
-    return {k: np.asarray(v) for k, v in rec.items()} | {"steps": steps}
+    return {k: np.asarray(v) for k, v in rec.items()} | {"steps": steps, "boost_from_step": boost_from}
 
 
 def run_biaxial(sim: Simulation, spec: BiaxialSpec, circle: MeasurementCircle | None = None,
@@ -311,6 +345,9 @@ def run_biaxial(sim: Simulation, spec: BiaxialSpec, circle: MeasurementCircle | 
     t0 = time.perf_counter()
     cons = {}
     if not consolidated:
+        pre = preconsolidate(sim, spec)
+        if pre is not None:
+            cons["preconsolidation"] = pre
         cons["consolidation"] = consolidate(sim, spec, spec.consolidation, circle)
     cons["reconsolidation"] = consolidate(sim, spec, spec.loading, circle)
     sim.set_dt(sim.critical_timestep())

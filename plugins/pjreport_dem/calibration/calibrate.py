@@ -45,7 +45,8 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize
 
-from .biaxial import BiaxialSpec, Microparameters, consolidate, mohr_coulomb_fit, run_biaxial
+from .biaxial import (BiaxialSpec, Microparameters, consolidate, mohr_coulomb_fit, preconsolidate,
+                      run_biaxial)
 from .config import CalibrationConfig
 from .porosity import porosity_from_relative_density, tolerance_band
 from .psd import PSD, fractions_from_counts, PAPER_TABLE2_COUNTS
@@ -56,19 +57,24 @@ JSON_FORMAT = "pjreport-calibration-1"
 
 # ---------------------------------------------------------------- progress
 class Progress:
-    """One-line progress with ETA on stderr (``enabled=False`` silences it)."""
+    """Step counter with ETA: one line per step on stderr (``enabled``), and/or a
+    callback ``on_step(done, total, what)`` (the CLI's rich progress bar)."""
 
-    def __init__(self, total: int, label: str = "calibrate", enabled: bool = True, stream=None):
+    def __init__(self, total: int, label: str = "calibrate", enabled: bool = True, stream=None,
+                 on_step=None):
         self.total, self.done, self.label = total, 0, label
         self.t0 = time.perf_counter()
         self.enabled = enabled
         self.stream = stream or sys.stderr
+        self.on_step = on_step
 
     def add_total(self, n: int) -> None:
         self.total += n
 
     def step(self, what: str, n: int = 1) -> None:
         self.done += n
+        if self.on_step is not None:
+            self.on_step(self.done, self.total, what)
         if not self.enabled:
             return
         el = time.perf_counter() - self.t0
@@ -107,8 +113,9 @@ def biaxial_spec(cfg: CalibrationConfig, sigma3: float, loading: Microparameters
     return BiaxialSpec(
         sigma3=sigma3, consolidation=Microparameters(c.kn_N_per_m, c.ks_N_per_m, c.mu),
         loading=loading, stress_tolerance=t.stress_tolerance,
+        preconsolidation=t.preconsolidation_kPa * 1e3 or None,
         axial_strain_rate=t.axial_strain_rate_per_s, max_axial_strain=t.max_axial_strain,
-        pattern=t.pattern, ramp_steps=t.ramp_steps,
+        pattern=t.pattern, ramp_steps=t.ramp_steps, post_peak_rate_factor=t.post_peak_rate_factor,
         stop_after_peak_drop=None if full else t.stop_after_peak_drop)
 
 
@@ -176,16 +183,23 @@ class Lab:
 
         self.states, self.consolidation = [], []
         c = self.cfg.consolidation
+        micro = params_to_micro(self.cfg, {"kn": c.kn_N_per_m, "mu": c.mu})
+        # one frictionless pre-consolidation below every sigma3, shared by all of them
+        sim = Simulation.load(base)
+        self.preconsolidation = preconsolidate(sim, biaxial_spec(self.cfg, max(self.sigma3), micro, False))
+        if self.preconsolidation is not None:
+            self.preconsolidation = _jsonable(self.preconsolidation)
+            sim.save(base)
         for s3 in self.sigma3:
             sim = Simulation.load(base)
-            bspec = biaxial_spec(self.cfg, s3, params_to_micro(self.cfg, {"kn": c.kn_N_per_m, "mu": c.mu}), False)
+            bspec = biaxial_spec(self.cfg, s3, micro, False)
             out = consolidate(sim, bspec, bspec.consolidation, spec.circle)
             path = self.workdir / f"consolidated_{s3 / 1e3:g}kPa.npz"
             sim.save(path)
             self.states.append(str(path))
             self.consolidation.append({"sigma3_kPa": s3 / 1e3, **_jsonable(out)})
             self.progress.step(f"consolidated at {s3 / 1e3:g} kPa (error {out['max_wall_stress_error']:.2e})")
-        return {"generation": sp, "consolidation": self.consolidation}
+        return {"generation": sp, "consolidation": self.consolidation, "preconsolidation": self.preconsolidation}
 
     def evaluate(self, p: dict, full: bool = False) -> dict:
         """Run the biaxial tests of candidate ``p`` at every ``sigma_3``."""
@@ -267,12 +281,13 @@ def optimise_surface(rs: ResponseSurface, cfg: CalibrationConfig, targets, start
     return dict(fixed, **{k: float(math.exp(v)) for k, v in zip(names, res.x)})
 
 
-def calibrate(cfg: CalibrationConfig, workdir: str | None = None, verbose: bool = True) -> dict:
+def calibrate(cfg: CalibrationConfig, workdir: str | None = None, verbose: bool = True, on_step=None) -> dict:
     """Run the whole calibration (see module docstring); returns the raw record."""
     t0 = time.perf_counter()
     names = list(cfg.fit.parameters)
     n_s3 = len(cfg.targets.sigma3_kPa)
-    prog = Progress(1 + n_s3 + n_s3 * (1 + len(names) + cfg.fit.max_iterations), enabled=verbose)
+    prog = Progress(1 + n_s3 + n_s3 * (1 + len(names) + cfg.fit.max_iterations), enabled=verbose,
+                    on_step=on_step)
     lab = Lab(cfg, workdir, prog)
     try:
         prep = lab.prepare()
@@ -393,6 +408,7 @@ def to_contract(rec: dict) -> dict:
                      "fractions_back_figured_from_table2": fractions_from_counts(PAPER_TABLE2_COUNTS, area, por.specimen),
                      "stages": gen.stages, "seconds": gen.seconds},
         "consolidation": rec["prep"]["consolidation"],
+        "preconsolidation": rec["prep"].get("preconsolidation"),
         "tests": [{k: v for k, v in r.items() if k not in ("curve",)} for r in final["results"]],
         "curves": [{"sigma3_kPa": r["sigma3_kPa"], **r["curve"]} for r in final["results"]],
         "timing": {"total_s": rec["seconds"], "biaxial_tests_s": rec["seconds_per_test"],
@@ -402,8 +418,9 @@ def to_contract(rec: dict) -> dict:
     return _jsonable(out)
 
 
-def run_calibration(config, workdir: str | None = None, verbose: bool = True) -> dict:
+def run_calibration(config, workdir: str | None = None, verbose: bool = True, on_step=None) -> dict:
     """Calibrate from a :class:`CalibrationConfig` (or a dict of the ``[calibration]``
-    section) and return the JSON contract (docs/calibration.md)."""
+    section) and return the JSON contract (docs/calibration.md).  ``on_step(done,
+    total, what)`` is called after every specimen, consolidation and biaxial test."""
     cfg = config if isinstance(config, CalibrationConfig) else CalibrationConfig.model_validate(config)
-    return to_contract(calibrate(cfg, workdir, verbose))
+    return to_contract(calibrate(cfg, workdir, verbose, on_step))

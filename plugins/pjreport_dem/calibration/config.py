@@ -56,9 +56,11 @@ class TestSection(BaseModel):
     model_config = STRICT
     axial_strain_rate_per_s: float = Field(0.2, gt=0, description="quasi-static platen strain rate (inertial number checked)")
     max_axial_strain: float = Field(0.10, gt=0, le=0.3)
+    post_peak_rate_factor: float = Field(3.0, ge=1, description="adaptive rate: platen speed x this once q is 5 % below its peak and 0.5 % strain past it (E50 and the peak at the base rate)")
     pattern: Literal["constant", "decreased", "increased", "varying"] = "constant"
     ramp_steps: int = Field(10000, ge=0, description="steps to reach the target rate (paper: 10 000)")
     stress_tolerance: float = Field(5e-4, gt=0, description="servo consolidation tolerance (paper: 0.05 %)")
+    preconsolidation_kPa: float = Field(50.0, ge=0, description="frictionless relaxation of the expansion state to this isotropic stress before the servo consolidation, so that sigma3 is reached by loading (0: off, consolidate by unloading from the expansion stress)")
     stop_after_peak_drop: float | None = Field(0.10, description="calibration runs stop once q fell this fraction below its peak (None: run to max strain)")
     full_curves_at_end: bool = Field(True, description="re-run the calibrated microparameters to max_axial_strain for the report curves")
 
@@ -107,3 +109,11 @@ class CalibrationConfig(BaseModel):
     test: TestSection = TestSection()
     targets: TargetsSection = TargetsSection()
     fit: FitSection = FitSection()
+
+    @model_validator(mode="after")
+    def _check(self):
+        pre = self.test.preconsolidation_kPa
+        if pre and pre >= min(self.targets.sigma3_kPa):
+            raise ValueError(f"test.preconsolidation_kPa ({pre:g}) must be below every targets.sigma3_kPa "
+                             f"(lowest {min(self.targets.sigma3_kPa):g}), or 0 for none")
+        return self

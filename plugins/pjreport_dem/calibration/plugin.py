@@ -1,0 +1,183 @@
+"""pjreport plugin of the calibration lab: the ``[calibration]`` project section and the
+``pjreport calibrate`` command, registered through the core's hooks (the core knows
+no DEM model).  Importing this module must stay cheap (every ``pjreport`` command
+loads the plugins): the engine and numba are imported only when ``calibrate`` runs.
+
+``pjreport calibrate PROJECT.toml [-o OUTDIR] [--json OUT] [--studies FILE]`` reads
+only the ``[calibration]`` section (a file with nothing else is accepted), runs
+:func:`pjreport_dem.calibration.run_calibration` and writes ``calibration.json``,
+``calibration.html`` and ``calibration.pdf`` atomically.  Exit codes are the CLI's:
+2 usage, 3 invalid input (key path named), 5 numerical failure.
+"""
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from pjreport import hookimpl
+from pjreport.errors import InputError, UsageError
+
+from .config import CalibrationConfig
+
+FORMATS = ("html", "pdf", "json")
+
+
+@hookimpl
+def pjreport_project_sections():
+    return {"calibration": CalibrationConfig}
+
+
+def load_calibration(path: Path) -> tuple[bytes, CalibrationConfig]:
+    """The ``[calibration]`` section of a project file, validated; InputError (exit 3)
+    with the key path (``calibration.test.max_axial_strain: ...``) otherwise."""
+    from pydantic import ValidationError
+
+    from pjreport.project import format_validation_error, read_toml
+
+    raw, data = read_toml(Path(path))
+    section = data.get("calibration")
+    if not isinstance(section, dict):
+        raise InputError(f"{Path(path).name}: no [calibration] section",
+                         hint="see docs/calibration.md and projects/shenyang-sand-calibration.toml")
+    try:
+        cfg = CalibrationConfig.model_validate(section)
+    except ValidationError as exc:
+        text = format_validation_error(exc, CalibrationConfig, section, set())
+        top = "(top level)"
+        lines = ["calibration" + (ln[len(top):] if ln.startswith(top) else "." + ln) for ln in text.splitlines()]
+        raise InputError(f"{Path(path).name}: invalid [calibration] section\n" + "\n".join(lines)) from None
+    return raw, cfg
+
+
+class StepProgress:
+    """Progress of the calibration (one step = a specimen, a consolidation or a biaxial
+    test): a rich bar with ETA on a terminal, else one line per step on stderr; silent
+    when ``quiet``."""
+
+    def __init__(self, console, quiet: bool):
+        self.console, self.quiet = console, quiet
+        self.bar = None
+        self.t0 = time.perf_counter()
+
+    def __enter__(self):
+        if not self.quiet and self.console.is_terminal:
+            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                                       TimeElapsedColumn, TimeRemainingColumn)
+
+            self.bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                                TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                                console=self.console, transient=True)
+            self.bar.start()
+            self.task = self.bar.add_task("calibrate", total=1)
+        return self
+
+    def __call__(self, done: int, total: int, what: str) -> None:
+        if self.bar is not None:
+            self.bar.update(self.task, completed=done, total=total, description=what[:60])
+        elif not self.quiet:
+            el = time.perf_counter() - self.t0
+            eta = el / done * (total - done) if done else float("nan")
+            self.console.print(f"[calibrate] {done}/{total} {what}; elapsed {el:.0f} s, ETA {eta:.0f} s",
+                               markup=False, highlight=False, soft_wrap=True)
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self.bar.stop()
+
+
+def _formats(spec: str) -> set[str]:
+    fmts = {f.strip().lower() for f in spec.split(",") if f.strip()}
+    bad = fmts - set(FORMATS)
+    if bad or not fmts:
+        raise UsageError(f"--format: unknown format(s) {', '.join(sorted(bad)) or '(none)'}; choose from html,pdf,json")
+    return fmts
+
+
+def read_studies(path: Path) -> dict:
+    from pjreport.project import read_input_bytes
+
+    try:
+        data = json.loads(read_input_bytes(Path(path), "studies file"))
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}: not JSON ({exc})") from None
+    if not isinstance(data, dict) or "studies" not in data:
+        raise InputError(f"{path}: not a parametric-studies file (no 'studies' key)",
+                         hint="write one with benchmarks/calibration_parametric.py or pass --run-studies")
+    return data
+
+
+def calibrate_command(project: Path, outdir: Optional[Path], json_out: Optional[Path], formats: str,
+                      studies: Optional[Path], run_studies: bool, workers: Optional[int], quiet: bool,
+                      console) -> list[Path]:
+    """The body of ``pjreport calibrate`` (also callable from Python)."""
+    from pjreport.build import default_outdir
+    from pjreport.outputs import AtomicOutputs
+
+    fmts = _formats(formats)
+    project = Path(project)
+    raw, cfg = load_calibration(project)
+    if workers is not None:
+        if workers < 1:
+            raise UsageError("--workers must be >= 1")
+        cfg = cfg.model_copy(update={"fit": cfg.fit.model_copy(update={"workers": workers})})
+    study_data = read_studies(studies) if studies is not None else None
+    from .calibrate import run_calibration
+
+    with StepProgress(console, quiet) as progress:
+        result = run_calibration(cfg, verbose=False, on_step=progress)
+        if run_studies:
+            from .studies import run_studies as _run
+
+            study_data = _run(cfg, on_step=progress)
+    from .report import render_report
+
+    out = AtomicOutputs(Path(outdir) if outdir else default_outdir(project).with_name(project.stem + "-calibration"))
+    text = json.dumps(result, indent=1)
+    try:
+        if "json" in fmts:
+            out.write_text("calibration.json", text + "\n")
+        if fmts & {"html", "pdf"}:
+            html_text, pdf = render_report(result, cfg, project, raw, study_data, want_pdf="pdf" in fmts)
+            if "html" in fmts:
+                out.write_text("calibration.html", html_text)
+            if pdf is not None:
+                out.write_bytes("calibration.pdf", pdf)
+    except BaseException:
+        out.discard()
+        raise
+    written = out.commit()
+    if json_out is not None:
+        if str(json_out) == "-":
+            sys.stdout.write(text + "\n")
+        else:
+            Path(json_out).parent.mkdir(parents=True, exist_ok=True)
+            Path(json_out).write_text(text + "\n")
+            written.append(Path(json_out))
+    return written
+
+
+@hookimpl
+def pjreport_register_commands(app):
+    from pjreport.cli import err, guarded
+
+    @app.command("calibrate")
+    @guarded
+    def calibrate(
+        project: Annotated[Path, typer.Argument(help="Project file (TOML) with a [calibration] section.", show_default=False)],
+        outdir: Annotated[Optional[Path], typer.Option("-o", "--outdir", help="Output folder (default: build/<stem>-calibration/ beside the project file).")] = None,
+        json_out: Annotated[Optional[Path], typer.Option("--json", help="Also write the calibration JSON (contract, docs/calibration.md) here ('-' for stdout).")] = None,
+        format: Annotated[str, typer.Option("--format", help="Comma list of html,pdf,json (files in OUTDIR).")] = "html,pdf,json",
+        studies: Annotated[Optional[Path], typer.Option("--studies", help="Include precomputed parametric studies (Figs. 9-12), JSON of benchmarks/calibration_parametric.py.")] = None,
+        run_studies: Annotated[bool, typer.Option("--run-studies", help="Run the parametric studies (Figs. 9-12) too: slow, about 30 biaxial tests.")] = False,
+        workers: Annotated[Optional[int], typer.Option("--workers", help="Parallel processes for the biaxial tests (default: [calibration.fit] workers).")] = None,
+        quiet: Annotated[bool, typer.Option("-q", "--quiet", help="No progress output.")] = False,
+    ):
+        """Calibrate DEM microparameters against triaxial targets (biaxial tests); writes calibration.json/.html/.pdf."""
+        for path in calibrate_command(project, outdir, json_out, format, studies, run_studies, workers, quiet, err):
+            if not quiet:
+                err.print(f"wrote {path}", markup=False, highlight=False, soft_wrap=True)
