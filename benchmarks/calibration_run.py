@@ -5,7 +5,8 @@
     PYTHONPATH=src:plugins python benchmarks/calibration_run.py PROJECT.toml --single 200
         # one biaxial test (paper microparameters) at sigma3 = 200 kPa, to max strain: timing
 
-Until ``pjreport calibrate`` is wired this is the command-line entry point.
+``pjreport calibrate`` is the command for users (report + JSON); this script keeps the
+``--single`` timing run.
 """
 from __future__ import annotations
 
@@ -14,7 +15,6 @@ import json
 import os
 import sys
 import time
-import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -25,11 +25,13 @@ from pjreport_dem.calibration.config import CalibrationConfig  # noqa: E402
 
 
 def load_config(path: str, workers: int | None) -> CalibrationConfig:
-    data = tomllib.loads(Path(path).read_text())
-    section = data.get("calibration", data)
+    """The file's ``[calibration]`` section (key-path errors as ``pjreport calibrate``)."""
+    from pjreport_dem.calibration.plugin import load_calibration
+
+    cfg = load_calibration(Path(path))[1]
     if workers is not None:
-        section = dict(section, fit=dict(section.get("fit", {}), workers=workers))
-    return CalibrationConfig.model_validate(section)
+        cfg = cfg.model_copy(update={"fit": cfg.fit.model_copy(update={"workers": workers})})
+    return cfg
 
 
 def single(cfg: CalibrationConfig, sigma3_kPa: float) -> dict:
