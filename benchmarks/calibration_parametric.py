@@ -8,7 +8,7 @@
 * aspect (Fig. 11): W = 0.3 m, H = 0.3 / 0.6 / 1.2 m at 200 kPa;
 * size (Fig. 12): H = W = 0.3 / 0.6 / 0.9 m at 200 kPa.
 The runs are :func:`pjreport_dem.calibration.studies.run_studies` (loading set of the
-file's ``[calibration.loading]``, the paper's by default; each run to max_axial_strain;
+file's ``[calibration.loading]``, the paper's by default, or ``--micro-from CALIB.json``; each run to max_axial_strain;
 curves downsampled to 200 points).  ``--merge`` adds the studies to an existing OUT.json.
 ``pjreport calibrate ... --studies OUT.json`` puts them into the calibration report.
 """
@@ -36,11 +36,18 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--json", required=True)
     ap.add_argument("--merge", action="store_true", help="add to the studies already in --json")
+    ap.add_argument("--micro-from", help="loading microparameters from a calibration JSON (pjreport calibrate --json)")
     a = ap.parse_args(argv)
     cfg = load_config(a.project, None)
     which = tuple(CASES) if a.study == "all" else (a.study,)
+    micro = None
+    if a.micro_from:
+        from pjreport_dem.calibration.biaxial import Microparameters
+
+        m = json.loads(Path(a.micro_from).read_text())["microparameters"]
+        micro = Microparameters(m["kn_N_per_m"], m["ks_N_per_m"], m["mu"])
     t0 = time.perf_counter()
-    out = run_studies(cfg, which, workers=a.workers,
+    out = run_studies(cfg, which, micro=micro, workers=a.workers,
                       on_step=lambda n, tot, what: print(f"[{what}] {n}/{tot}, {time.perf_counter() - t0:.0f} s",
                                                          file=sys.stderr))
     path = Path(a.json)

@@ -24,9 +24,6 @@ from pjreport.errors import InputError, UsageError
 
 from .config import CalibrationConfig
 
-FORMATS = ("html", "pdf", "json")
-
-
 @hookimpl
 def pjreport_project_sections():
     return {"calibration": CalibrationConfig}
@@ -90,14 +87,6 @@ class StepProgress:
             self.bar.stop()
 
 
-def _formats(spec: str) -> set[str]:
-    fmts = {f.strip().lower() for f in spec.split(",") if f.strip()}
-    bad = fmts - set(FORMATS)
-    if bad or not fmts:
-        raise UsageError(f"--format: unknown format(s) {', '.join(sorted(bad)) or '(none)'}; choose from html,pdf,json")
-    return fmts
-
-
 def read_studies(path: Path) -> dict:
     from pjreport.project import read_input_bytes
 
@@ -118,7 +107,9 @@ def calibrate_command(project: Path, outdir: Optional[Path], json_out: Optional[
     from pjreport.build import default_outdir
     from pjreport.outputs import AtomicOutputs
 
-    fmts = _formats(formats)
+    from pjreport.cli import _parse_formats
+
+    fmts = _parse_formats(formats)
     project = Path(project)
     raw, cfg = load_calibration(project)
     if workers is not None:

@@ -116,6 +116,16 @@ def study_figure(key: str, study: dict) -> Markup:
 
 
 # ---------------------------------------------------------------- tables
+def sci(x, digits: int = 3) -> Markup:
+    """``9.92 × 10<sup>7</sup>`` (stiffnesses); plain for 0.01-10 000."""
+    if x is None or not math.isfinite(x):
+        return Markup("–")
+    if x == 0 or 1e-2 <= abs(x) < 1e4:
+        return Markup(f"{x:.{digits}g}")
+    e = math.floor(math.log10(abs(x)))
+    return Markup(f"{x / 10 ** e:.{digits}g} × 10<sup>{e}</sup>")
+
+
 def _err(ours, target):
     return 100.0 * (ours - target) / target if ours is not None and target else None
 
@@ -157,7 +167,7 @@ def context(result: dict, cfg, project_path: Path, raw: bytes, studies: dict | N
         "title": "DEM calibration report", "version": __version__, "date": date,
         "css": (templates_dir() / "report.css").read_text(), "paper": "A4",
         "project_file": project_path.name, "short_hash": sha[:12], "raw_project": raw.decode("utf-8"),
-        "r": result, "m": m, "cfg": cfg, "table4": table4_rows(result),
+        "r": result, "m": m, "cfg": cfg, "table4": table4_rows(result), "sci": sci,
         "paper_phi": paper.get("friction_angle_deg"),
         "fig": {"curves": curves_figure(curves) if curves else None,
                 "mohr": mohr_figure(result.get("tests", []), result["friction_angle_deg"],
