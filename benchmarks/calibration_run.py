@@ -15,6 +15,7 @@ import json
 import os
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -40,15 +41,25 @@ def single(cfg: CalibrationConfig, sigma3_kPa: float) -> dict:
     from pjreport_dem.calibration.calibrate import biaxial_spec, specimen_spec
     from pjreport_dem.calibration.specimen import generate_specimen
 
+    from pjreport_dem.calibration import engine_access as EA
+
+    EA.set_threads(EA.threads_for(1))        # one process: all cores (PJREPORT_DEM_THREADS overrides)
     t0 = time.perf_counter()
     sp = generate_specimen(specimen_spec(cfg))
     t1 = time.perf_counter()
     lo = cfg.loading
     spec = biaxial_spec(cfg, sigma3_kPa * 1e3, Microparameters(lo.kn_N_per_m, lo.ks_N_per_m, lo.mu), full=True)
-    r = run_biaxial(sp.sim, spec, sp.spec.circle, density=cfg.specimen.density_kg_per_m3)
+    from pjreport_dem.calibration.biaxial import preconsolidate
+
+    pre = preconsolidate(sp.sim, spec)                    # specimen preparation, shared by all sigma3
+    t15 = time.perf_counter()
+    r = run_biaxial(sp.sim, replace(spec, preconsolidation=None), sp.spec.circle,
+                    density=cfg.specimen.density_kg_per_m3)
     t2 = time.perf_counter()
     return {"particles": sp.sim.n_particles, "specimen_porosity": sp.porosity,
-            "generation_s": t1 - t0, "biaxial_s": t2 - t1, **r.summary(),
+            "generation_s": t1 - t0, "preconsolidation_s": t15 - t1,
+            "preconsolidation_steps": pre["steps"] if pre else 0,
+            "biaxial_s": t2 - t15, "threads": EA.RUN_THREADS, **r.summary(),
             "consolidation": r.consolidation, "load_average": list(os.getloadavg())}
 
 

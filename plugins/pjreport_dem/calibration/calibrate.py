@@ -47,6 +47,7 @@ from scipy.optimize import minimize
 
 from .biaxial import (BiaxialSpec, Microparameters, consolidate, mohr_coulomb_fit, preconsolidate,
                       run_biaxial)
+from . import engine_access as EA
 from .config import CalibrationConfig
 from .porosity import porosity_from_relative_density, tolerance_band
 from .psd import PSD, fractions_from_counts, PAPER_TABLE2_COUNTS
@@ -162,7 +163,11 @@ class Lab:
         self.seconds_per_test: list[float] = []
         self.pool = None
         if cfg.fit.workers > 1:
-            self.pool = ProcessPoolExecutor(cfg.fit.workers, mp_context=get_context("spawn"))
+            self.pool = ProcessPoolExecutor(cfg.fit.workers, mp_context=get_context("spawn"),
+                                            initializer=EA.set_threads, initargs=(EA.threads_for(cfg.fit.workers),))
+        # the main process generates and consolidates before any worker runs (and is idle
+        # while they run): all cores for it; one share of the cores for each worker
+        EA.set_threads(EA.threads_for(1))
 
     def close(self):
         if self.pool is not None:

@@ -16,10 +16,25 @@ import numpy as np
 
 from pjreport_dem.engine import state as S
 
-#: numba threads for every run of the calibration lab.  The engine's default (1 thread
-#: below 4000 particles, all above) made a 2-thread run 8x slower than 1 thread on the
-#: loaded shared machine, so the lab pins it: PJREPORT_DEM_THREADS (default 1).
-RUN_THREADS = int(os.environ.get("PJREPORT_DEM_THREADS", "1"))
+#: numba threads for every run of the calibration lab: ``PJREPORT_DEM_THREADS`` if set,
+#: else :func:`set_threads` (the lab: ``cpu_count // workers``, i.e. 1 thread in each of
+#: 2 worker processes on 2 cores, 2 threads for a single process).  Measured on 518 discs
+#: with the workqueue layer, load 5-6: 1 thread 1 600-2 200 steps/s, 2 threads 2 500-2 600.
+#: (Before dem-core switched to workqueue, 2 threads were 8x slower on a loaded host.)
+_ENV_THREADS = os.environ.get("PJREPORT_DEM_THREADS")
+RUN_THREADS = int(_ENV_THREADS) if _ENV_THREADS else 1
+
+
+def set_threads(n: int) -> None:
+    """Threads for :func:`run` (ignored when ``PJREPORT_DEM_THREADS`` is set)."""
+    global RUN_THREADS
+    if not _ENV_THREADS:
+        RUN_THREADS = max(1, int(n))
+
+
+def threads_for(workers: int) -> int:
+    """Threads per process when ``workers`` processes share the machine."""
+    return max(1, (os.cpu_count() or 1) // max(1, workers))
 
 
 def run(sim, n_steps: int) -> None:

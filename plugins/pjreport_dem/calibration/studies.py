@@ -69,7 +69,10 @@ def run_studies(cfg, which=tuple(CASES), micro=None, workers: int | None = None,
     out = {k: {"runs": [], "microparameters": None} for k in which}
     t0 = time.perf_counter()
     wd = tempfile.mkdtemp(prefix="pjreport-studies-")
-    with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+    from . import engine_access as EA
+
+    with ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=EA.set_threads,
+                             initargs=(EA.threads_for(workers),)) as pool:
         futs = [(k, pool.submit(run_case, cfg, *c, micro, wd)) for k, c in jobs]
         for n, (k, f) in enumerate(futs, 1):
             out[k]["runs"].append(f.result())
