@@ -6,7 +6,7 @@ from typing import Callable
 
 from pjreport.cache import DiskCache
 from pjreport.contracts import RunContext
-from pjreport.outputs import AtomicOutputs
+from pjreport.outputs import write_report_outputs
 
 
 def default_outdir(project_path: Path) -> Path:
@@ -57,18 +57,11 @@ def build_project(project_path, outdir, formats: set[str], use_cache: bool, prog
 
     project_path = Path(project_path)
     loaded, outcome, results = compute(project_path, registry, use_cache, progress, measured)
-    out = AtomicOutputs(Path(outdir) if outdir else default_outdir(project_path))
-    try:
-        if "json" in formats:
-            out.write_text("results.json", dumps(results))
-        if formats & {"html", "pdf"}:
-            progress("rendering report", 0.95)
-            html_text, pdf = render(loaded, registry, outcome, results, want_pdf="pdf" in formats)
-            if "html" in formats:
-                out.write_text("report.html", html_text)
-            if pdf is not None:
-                out.write_bytes("report.pdf", pdf)
-    except BaseException:
-        out.discard()
-        raise
-    return out.commit()
+
+    def render_report(want_pdf: bool):
+        progress("rendering report", 0.95)
+        return render(loaded, registry, outcome, results, want_pdf=want_pdf)
+
+    return write_report_outputs(Path(outdir) if outdir else default_outdir(project_path), formats,
+                                {"json": "results.json", "html": "report.html", "pdf": "report.pdf"},
+                                dumps(results) if "json" in formats else "", render_report)

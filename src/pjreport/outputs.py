@@ -55,3 +55,26 @@ class AtomicOutputs:
                 pass
             self._tmpdir = None
         self._staged = []
+
+
+def write_report_outputs(outdir: Path, formats: set[str], names: dict[str, str], json_text: str,
+                         render) -> list[Path]:
+    """The json / html / pdf outputs of a command, all or none (``build``, plugin commands).
+
+    ``names`` maps "json", "html", "pdf" to file names; ``render(want_pdf)`` returns
+    ``(html_text, pdf_bytes or None)`` and is called only when html or pdf is wanted.
+    """
+    out = AtomicOutputs(outdir)
+    try:
+        if "json" in formats:
+            out.write_text(names["json"], json_text)
+        if formats & {"html", "pdf"}:
+            html_text, pdf = render("pdf" in formats)
+            if "html" in formats:
+                out.write_text(names["html"], html_text)
+            if pdf is not None:
+                out.write_bytes(names["pdf"], pdf)
+    except BaseException:
+        out.discard()
+        raise
+    return out.commit()

@@ -105,9 +105,8 @@ def calibrate_command(project: Path, outdir: Optional[Path], json_out: Optional[
                       console) -> list[Path]:
     """The body of ``pjreport calibrate`` (also callable from Python)."""
     from pjreport.build import default_outdir
-    from pjreport.outputs import AtomicOutputs
-
     from pjreport.cli import _parse_formats
+    from pjreport.outputs import write_report_outputs
 
     fmts = _parse_formats(formats)
     project = Path(project)
@@ -122,26 +121,19 @@ def calibrate_command(project: Path, outdir: Optional[Path], json_out: Optional[
     with StepProgress(console, quiet) as progress:
         result = run_calibration(cfg, verbose=False, on_step=progress)
         if run_studies:
+            from .biaxial import Microparameters
             from .studies import run_studies as _run
 
-            study_data = _run(cfg, on_step=progress)
+            m = result["microparameters"]          # the studies of the calibrated set
+            study_data = _run(cfg, micro=Microparameters(m["kn_N_per_m"], m["ks_N_per_m"], m["mu"]),
+                              on_step=progress)
     from .report import render_report
 
-    out = AtomicOutputs(Path(outdir) if outdir else default_outdir(project).with_name(project.stem + "-calibration"))
     text = json.dumps(result, indent=1)
-    try:
-        if "json" in fmts:
-            out.write_text("calibration.json", text + "\n")
-        if fmts & {"html", "pdf"}:
-            html_text, pdf = render_report(result, cfg, project, raw, study_data, want_pdf="pdf" in fmts)
-            if "html" in fmts:
-                out.write_text("calibration.html", html_text)
-            if pdf is not None:
-                out.write_bytes("calibration.pdf", pdf)
-    except BaseException:
-        out.discard()
-        raise
-    written = out.commit()
+    written = write_report_outputs(
+        Path(outdir) if outdir else default_outdir(project).with_name(project.stem + "-calibration"), fmts,
+        {"json": "calibration.json", "html": "calibration.html", "pdf": "calibration.pdf"}, text + "\n",
+        lambda want_pdf: render_report(result, cfg, project, raw, study_data, want_pdf=want_pdf))
     if json_out is not None:
         if str(json_out) == "-":
             sys.stdout.write(text + "\n")
