@@ -192,3 +192,17 @@ def test_e50_relative_error_helper_is_finite():
 
     assert _err(70.0, 70.0) == 0.0 and math.isclose(_err(77.0, 70.0), 10.0)
     assert _err(None, 70.0) is None
+
+
+def test_study_case_square_specimen():
+    """A Fig. 12 case (square specimen, its own generation) on a tiny specimen."""
+    from pjreport_dem.calibration.config import CalibrationConfig
+    from pjreport_dem.calibration.studies import CASES, run_case
+
+    assert [c[:2] for c in CASES["size"]] == [(0.3, 0.3), (0.6, 0.6), (0.9, 0.9)]
+    cfg = CalibrationConfig.model_validate({"seed": 4, "test": {"max_axial_strain": 0.01}})
+    r = run_case(cfg, 0.1, 0.1, 100e3, "constant")
+    assert (r["width_m"], r["height_m"], r["pattern"]) == (0.1, 0.1, "constant")
+    assert 80 < r["particles"] < 160                   # ~ 2072 x (0.01 / 0.18)
+    assert r["curve"]["axial_strain"][-1] >= 0.01
+    assert r["e50_MPa"] > 5 and r["peak_deviator_kPa"] > 50
