@@ -131,6 +131,13 @@ def test_report_includes_the_parametric_studies(calibrated, tmp_path):
     for k, fig in (("patterns", "Fig. 9"), ("confining", "Fig. 10"), ("aspect", "Fig. 11"), ("size", "Fig. 12")):
         assert f'id="fig-study-{k}"><svg' in html and f'id="study-table-{k}"' in html and fig in html
     assert "0.6 × 0.6 m" in html and "H/W = 1" in html
+    # the CLI: a saved result re-rendered with the studies, no simulation
+    saved = tmp_path / "saved.json"
+    saved.write_text(res.stdout)
+    r = CliRunner().invoke(app, ["calibrate", str(project), "-o", str(tmp_path / "re"), "--from-result", str(saved),
+                                 "--studies", str(sfile), "--format", "html", "-q"])
+    assert r.exit_code == 0, r.output
+    assert 'id="fig-study-size"><svg' in (tmp_path / "re" / "calibration.html").read_text()
     # a bad studies file is an input error (exit 3) before any simulation
     sfile.write_text("{}")
     r = CliRunner().invoke(app, ["calibrate", str(project), "-o", str(tmp_path / "o"), "--studies", str(sfile), "-q"])

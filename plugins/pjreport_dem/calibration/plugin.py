@@ -102,7 +102,7 @@ def read_studies(path: Path) -> dict:
 
 def calibrate_command(project: Path, outdir: Optional[Path], json_out: Optional[Path], formats: str,
                       studies: Optional[Path], run_studies: bool, workers: Optional[int], quiet: bool,
-                      console) -> list[Path]:
+                      console, from_result: Optional[Path] = None) -> list[Path]:
     """The body of ``pjreport calibrate`` (also callable from Python)."""
     from pjreport.build import default_outdir
     from pjreport.cli import _parse_formats
@@ -118,8 +118,18 @@ def calibrate_command(project: Path, outdir: Optional[Path], json_out: Optional[
     study_data = read_studies(studies) if studies is not None else None
     from .calibrate import run_calibration
 
+    saved = None
+    if from_result is not None:   # re-render a saved calibration (e.g. with --studies), no simulation
+        from pjreport.project import read_input_bytes
+
+        try:
+            saved = json.loads(read_input_bytes(Path(from_result), "calibration result"))
+        except json.JSONDecodeError as exc:
+            raise InputError(f"{from_result}: not JSON ({exc})") from None
+        if not isinstance(saved, dict) or "microparameters" not in saved or "rows" not in saved:
+            raise InputError(f"{from_result}: not a calibration result (no 'microparameters' / 'rows')")
     with StepProgress(console, quiet) as progress:
-        result = run_calibration(cfg, verbose=False, on_step=progress)
+        result = saved if saved is not None else run_calibration(cfg, verbose=False, on_step=progress)
         if run_studies:
             from .biaxial import Microparameters
             from .studies import run_studies as _run
@@ -159,8 +169,10 @@ def pjreport_register_commands(app):
         run_studies: Annotated[bool, typer.Option("--run-studies", help="Run the parametric studies (Figs. 9-12) too: slow, about 30 biaxial tests.")] = False,
         workers: Annotated[Optional[int], typer.Option("--workers", help="Parallel processes for the biaxial tests (default: [calibration.fit] workers).")] = None,
         quiet: Annotated[bool, typer.Option("-q", "--quiet", help="No progress output.")] = False,
+        from_result: Annotated[Optional[Path], typer.Option("--from-result", help="Re-render the report from a saved calibration JSON (no simulation).")] = None,
     ):
         """Calibrate DEM microparameters against triaxial targets (biaxial tests); writes calibration.json/.html/.pdf."""
-        for path in calibrate_command(project, outdir, json_out, format, studies, run_studies, workers, quiet, err):
+        for path in calibrate_command(project, outdir, json_out, format, studies, run_studies, workers, quiet, err,
+                                      from_result):
             if not quiet:
                 err.print(f"wrote {path}", markup=False, highlight=False, soft_wrap=True)

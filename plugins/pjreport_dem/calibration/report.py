@@ -45,18 +45,20 @@ def curves_figure(curves: list[dict], title: str = "") -> Markup:
     from pjreport.figures import svg_of
 
     plt = _plt()
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.2, 5.4), sharex=True)
-    for c in curves:
-        eps = [100 * e for e in c["axial_strain"]]
-        a1.plot(eps, c["deviator_kPa"], lw=1.1, label=c["label"])
-        a2.plot(eps, [100 * v for v in c["volumetric_strain"]], lw=1.1)
-    a1.set_ylabel("deviator stress q = σ1 – σ3 (kPa)")
-    a2.set_ylabel("volumetric strain (%, compression +)")
-    a2.set_xlabel("axial strain (%)")
-    a1.legend(fontsize=7, ncol=2)
-    if title:
-        a1.set_title(title)
-    return svg_of(fig)
+    # negative volumetric strains: an ASCII minus (the bundled Noto Sans has no U+2212)
+    with plt.rc_context({"axes.unicode_minus": False}):
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.2, 5.4), sharex=True)
+        for c in curves:
+            eps = [100 * e for e in c["axial_strain"]]
+            a1.plot(eps, c["deviator_kPa"], lw=1.1, label=c["label"])
+            a2.plot(eps, [100 * v for v in c["volumetric_strain"]], lw=1.1)
+        a1.set_ylabel("deviator stress q = σ1 – σ3 (kPa)")
+        a2.set_ylabel("volumetric strain (%, compression +)")
+        a2.set_xlabel("axial strain (%)")
+        a1.legend(fontsize=7, ncol=2)
+        if title:
+            a1.set_title(title)
+        return svg_of(fig)
 
 
 def mohr_figure(tests: list[dict], phi_deg: float, cohesion_kPa: float, target_phi: float) -> Markup:
@@ -145,7 +147,8 @@ def study_rows(key: str, study: dict) -> list[dict]:
     _, _, label = STUDIES[key]
     return [{"case": label(r), "particles": r.get("particles"), "e50": r["e50_MPa"],
              "peak": r["peak_deviator_kPa"], "eps_peak": 100 * r["axial_strain_at_peak"],
-             "residual": r.get("residual_deviator_kPa"), "seconds": r.get("seconds")} for r in study["runs"]]
+             "residual": r.get("residual_deviator_kPa"), "coordination": r.get("coordination"),
+             "seconds": r.get("total_seconds", r.get("seconds"))} for r in study["runs"]]
 
 
 # ---------------------------------------------------------------- context and rendering
@@ -158,7 +161,8 @@ def context(result: dict, cfg, project_path: Path, raw: bytes, studies: dict | N
     date = (dt.datetime.fromtimestamp(int(epoch), tz=dt.timezone.utc).date() if epoch else dt.date.today()).isoformat()
     st = (studies or {}).get("studies", {})
     study_list = [{"key": k, "figure": STUDIES[k][0], "title": STUDIES[k][1], "rows": study_rows(k, st[k]),
-                   "svg": study_figure(k, st[k]), "meta": {m: st[k].get(m) for m in ("seconds", "load_average", "note")}}
+                   "svg": study_figure(k, st[k]), "micro": st[k].get("microparameters"),
+                   "meta": {m: st[k].get(m) for m in ("seconds", "load_average", "note")}}
                   for k in STUDIES if k in st]
     m = result["microparameters"]
     paper = result.get("paper_microparameters") or {}
