@@ -274,7 +274,11 @@ def _bounds(cfg: CalibrationConfig, names):
 
 def optimise_surface(rs: ResponseSurface, cfg: CalibrationConfig, targets, start: dict, fixed: dict) -> dict:
     names = rs.names
-    bounds = _bounds(cfg, names)
+    # trust region: at most a factor exp(trust_region) from the best tested point per
+    # iteration (a linear surrogate extrapolates badly: mu 2 -> 0.46, phi 42 -> 30 deg)
+    tr = cfg.fit.trust_region
+    bounds = [(max(lo, math.log(start[k]) - tr), min(hi, math.log(start[k]) + tr))
+              for k, (lo, hi) in zip(names, _bounds(cfg, names))]
 
     def J(z):
         p = dict(fixed, **{k: math.exp(v) for k, v in zip(names, z)})

@@ -91,6 +91,7 @@ class FitSection(BaseModel):
     mu_bounds: tuple[float, float] = (0.05, 5.0)
     ks_ratio_bounds: tuple[float, float] = (0.1, 1.5)
     design_step: float = Field(0.35, gt=0, description="log step of the star design around the start point")
+    trust_region: float = Field(0.7, gt=0, description="each refinement moves a parameter at most by this log step (x2) from the best tested point")
     max_iterations: int = Field(3, ge=0, description="response-surface refinements after the design")
     workers: int = Field(1, ge=1, description="parallel processes for the biaxial runs")
 
