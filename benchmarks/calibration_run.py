@@ -5,7 +5,8 @@
     PYTHONPATH=src:plugins python benchmarks/calibration_run.py PROJECT.toml --single 200
         # one biaxial test (paper microparameters) at sigma3 = 200 kPa, to max strain: timing
 
-Until ``pjreport calibrate`` is wired this is the command-line entry point.
+``pjreport calibrate`` is the command for users (report + JSON); this script keeps the
+``--single`` timing run.
 """
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ import json
 import os
 import sys
 import time
-import tomllib
+from dataclasses import replace
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -25,11 +26,13 @@ from pjreport_dem.calibration.config import CalibrationConfig  # noqa: E402
 
 
 def load_config(path: str, workers: int | None) -> CalibrationConfig:
-    data = tomllib.loads(Path(path).read_text())
-    section = data.get("calibration", data)
+    """The file's ``[calibration]`` section (key-path errors as ``pjreport calibrate``)."""
+    from pjreport_dem.calibration.plugin import load_calibration
+
+    cfg = load_calibration(Path(path))[1]
     if workers is not None:
-        section = dict(section, fit=dict(section.get("fit", {}), workers=workers))
-    return CalibrationConfig.model_validate(section)
+        cfg = cfg.model_copy(update={"fit": cfg.fit.model_copy(update={"workers": workers})})
+    return cfg
 
 
 def single(cfg: CalibrationConfig, sigma3_kPa: float) -> dict:
@@ -38,15 +41,25 @@ def single(cfg: CalibrationConfig, sigma3_kPa: float) -> dict:
     from pjreport_dem.calibration.calibrate import biaxial_spec, specimen_spec
     from pjreport_dem.calibration.specimen import generate_specimen
 
+    from pjreport_dem.calibration import engine_access as EA
+
+    EA.set_threads(EA.threads_for(1))        # one process: all cores (PJREPORT_DEM_THREADS overrides)
     t0 = time.perf_counter()
     sp = generate_specimen(specimen_spec(cfg))
     t1 = time.perf_counter()
     lo = cfg.loading
     spec = biaxial_spec(cfg, sigma3_kPa * 1e3, Microparameters(lo.kn_N_per_m, lo.ks_N_per_m, lo.mu), full=True)
-    r = run_biaxial(sp.sim, spec, sp.spec.circle, density=cfg.specimen.density_kg_per_m3)
+    from pjreport_dem.calibration.biaxial import preconsolidate
+
+    pre = preconsolidate(sp.sim, spec)                    # specimen preparation, shared by all sigma3
+    t15 = time.perf_counter()
+    r = run_biaxial(sp.sim, replace(spec, preconsolidation=None), sp.spec.circle,
+                    density=cfg.specimen.density_kg_per_m3)
     t2 = time.perf_counter()
     return {"particles": sp.sim.n_particles, "specimen_porosity": sp.porosity,
-            "generation_s": t1 - t0, "biaxial_s": t2 - t1, **r.summary(),
+            "generation_s": t1 - t0, "preconsolidation_s": t15 - t1,
+            "preconsolidation_steps": pre["steps"] if pre else 0,
+            "biaxial_s": t2 - t15, "threads": EA.RUN_THREADS, **r.summary(),
             "consolidation": r.consolidation, "load_average": list(os.getloadavg())}
 
 
