@@ -43,34 +43,9 @@ def run(sim, n_steps: int) -> None:
 
 
 def scale_radii(sim, factor: float) -> None:
-    """Multiply every radius by ``factor`` keeping the density: ``m ~ r^2``, ``I ~ r^4``.
-
-    Clump pebbles scale about their clump centroid (offsets ``ox, oy`` scale too) and
-    the clump mass and inertia follow.  Forces the neighbour list to be rebuilt, since
-    grown discs may reach partners outside the old Verlet cut-off.
-    """
-    P = sim.P
-    f2 = factor * factor
-    P.r[:] *= factor
-    P.m[:] *= f2
-    P.inv_m[:] /= f2
-    P.I[:] *= f2 * f2
-    free = P.inv_I > 0
-    P.inv_I[free] /= f2 * f2
-    if sim.CL.shape[0]:
-        peb = P.body >= 0
-        P.ox[peb] *= factor
-        P.oy[peb] *= factor
-        cl = sim.CL
-        cl[:, S.C_M] *= f2
-        cl[:, S.C_I] *= f2 * f2
-        # pebble positions follow the scaled offsets
-        b = P.body[peb]
-        th = cl[b, S.C_TH]
-        c, s = np.cos(th), np.sin(th)
-        P.x[peb] = cl[b, S.C_X] + c * P.ox[peb] - s * P.oy[peb]
-        P.y[peb] = cl[b, S.C_Y] + s * P.ox[peb] + c * P.oy[peb]
-    sim.ip[S.I_VALID] = 0
+    """Radius expansion step: the engine's :meth:`Simulation.scale_radii` (density kept,
+    clumps scale about their centroid, the Verlet list is rebuilt)."""
+    sim.scale_radii(factor)
 
 
 def set_contact_properties(sim, kn: float, ks: float, mu: float, walls_mu: float | None = 0.0) -> None:
