@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
-from scipy.signal import savgol_filter
 
 from pjreport import hookimpl
 from pjreport.contracts import EffectNotApplicable, EffectParameter
@@ -41,6 +40,8 @@ def curvature(x: np.ndarray, y: np.ndarray, window_m: float) -> np.ndarray:
     if grid.size < POINTS_PER_WINDOW:
         raise EffectNotApplicable(f"the survey covers less than the smoothing length {window_m:g} m")
     yy = np.interp(grid, x, y)
+    from scipy.signal import savgol_filter  # imported here: scipy.signal costs ~1 s at every start-up
+
     k = savgol_filter(yy, POINTS_PER_WINDOW, 3, deriv=2, delta=h, mode="interp")
     return np.interp(x, grid, k)
 

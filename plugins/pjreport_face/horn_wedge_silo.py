@@ -29,7 +29,6 @@ from typing import Callable, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict
-from scipy.optimize import minimize_scalar
 
 from pjreport import hookimpl
 from pjreport.contracts import FaceResult, RunContext, Section, Trace
@@ -70,6 +69,8 @@ class Wedge:
         values = [self.E(w) for w in grid]
         k = int(np.argmax(values))
         lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+        from scipy.optimize import minimize_scalar  # here: scipy.optimize costs ~1 s at start-up
+
         res = minimize_scalar(lambda w: -self.E(w), bounds=(lo, hi), method="bounded", options={"xatol": 1e-7})
         if res.success and -res.fun >= values[k]:
             return float(res.x), float(-res.fun)
