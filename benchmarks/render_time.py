@@ -1,10 +1,14 @@
 """Report render time (HTML + PDF after the results exist) against the 5 s budget of issue 5.
 
-Each repetition is a fresh Python process: the project is loaded and computed (not
-timed), then ``pjreport.report.render`` makes the HTML and the PDF (timed, WeasyPrint's
-import and the forked figure children included, as in ``pjreport build``). Peer measured
-in the same run: the same process laying out a one-line page with WeasyPrint (import
-and font set-up), the floor of any PDF. Prints times and ratios; ``--json OUT`` writes them.
+Each repetition is a fresh Python process that does what ``pjreport build`` does: the PDF
+worker (WeasyPrint start-up, :mod:`pjreport.pdf_worker`) is started, the project is
+loaded and computed (not timed), then ``pjreport.report.render`` makes the HTML and the
+PDF (timed: from the moment the results exist to the PDF bytes, forked figure child
+included). Also timed: the whole ``pjreport build`` command (``build_s``, Python
+start-up and writing included), so that time moved out of the render window would show
+up there. Peer measured in the same run: the same process laying out a one-line page
+with WeasyPrint (import and font set-up), the floor of any PDF. Prints times and ratios;
+``--json OUT`` writes them.
 
     python benchmarks/render_time.py [--project projects/wuai-slurry.toml] [--repeat 5] [--json out.json]
 """
@@ -16,6 +20,8 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -25,8 +31,10 @@ CHILD = r"""
 import json, sys, time
 from pathlib import Path
 from pjreport.build import compute
+from pjreport.pdf_worker import PdfWorker
 from pjreport.plugins import load_registry
 registry = load_registry()
+worker = PdfWorker() if sys.argv[2] == "report" else None
 loaded, outcome, results = compute(Path(sys.argv[1]), registry, use_cache=False)
 t0 = time.perf_counter()
 if sys.argv[2] == "peer":
@@ -35,11 +43,12 @@ if sys.argv[2] == "peer":
     nbytes = 0
 else:
     from pjreport.report import render
-    html, pdf = render(loaded, registry, outcome, results, want_pdf=True)
+    html, pdf = render(loaded, registry, outcome, results, want_pdf=True, pdf_worker=worker)
     nbytes = len(pdf)
     from pypdf import PdfReader
     import io
     pages = len(PdfReader(io.BytesIO(pdf)).pages)
+    worker.close()
 print(json.dumps({"s": time.perf_counter() - t0, "pages": pages, "pdf_bytes": nbytes}))
 """
 
@@ -49,21 +58,31 @@ def run(project: str, what: str) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def build_wall(project: str, outdir: str) -> float:
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "pjreport", "build", project, "-o", outdir, "-q", "--no-cache"],
+                   check=True, capture_output=True)
+    return time.perf_counter() - t0
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--project", default=str(ROOT / "projects" / "wuai-slurry.toml"))
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--json", dest="json_out")
     a = ap.parse_args()
-    renders, peers = [], []
+    renders, peers, builds = [], [], []
     load_before = os.getloadavg()[0]
     for _ in range(a.repeat):
         renders.append(run(a.project, "report"))
         peers.append(run(a.project, "peer"))
+        with tempfile.TemporaryDirectory() as out:
+            builds.append(build_wall(a.project, out))
     times = [r["s"] for r in renders]
     res = {
         "project": a.project, "render_s_median": statistics.median(times), "render_s": times,
         "render_s_min": min(times), "pages": renders[0]["pages"], "pdf_bytes": renders[0]["pdf_bytes"],
+        "build_s_median": statistics.median(builds), "build_s": builds,
         "peer_one_line_pdf_s_median": statistics.median(p["s"] for p in peers), "budget_s": BUDGET_S,
         "loadavg_1min_before": load_before, "loadavg_1min_after": os.getloadavg()[0],
     }

@@ -233,3 +233,29 @@ def test_a_failing_figure_fails_the_render_instead_of_dropping_the_image(monkeyp
     monkeypatch.setattr(report, "plot_figures", broken)
     with pytest.raises(RuntimeError, match="figure backend broke"):
         report.render(loaded, registry, outcome, results, want_pdf=True)
+
+
+def test_the_pdf_worker_lays_out_the_same_pdf_and_passes_figure_errors_on(tmp_path):
+    from pjreport.pdf_worker import PdfWorker
+    from pjreport.render import render_pdf
+
+    svg = '<svg xmlns="http://www.w3.org/2000/svg" width="40" height="20"><rect width="40" height="20"/></svg>'
+    page = '<html><body><p>worker</p><img class="svg" alt="figure" src="pjreport-figure:box"></body></html>'
+    asked = []
+
+    def figures(name):
+        asked.append(name)
+        return svg
+
+    import datetime as dt
+
+    when = dt.datetime(2026, 1, 1, tzinfo=dt.timezone.utc)
+    with PdfWorker() as worker:
+        pdf = worker.render_pdf(page, tmp_path, [tmp_path], when=when, figures=figures)
+        assert asked == ["box"] and pdf == render_pdf(page, tmp_path, [tmp_path], when=when, figures=figures)
+
+        def broken(name):
+            raise RuntimeError("figure child broke")
+
+        with pytest.raises(RuntimeError, match="figure child broke"):
+            worker.render_pdf(page, tmp_path, [tmp_path], figures=broken)

@@ -112,7 +112,7 @@ class DiagnosisSection:
         return jinja_env().from_string(TEMPLATE).render(
             log=b["log"], n=b["n_points"], s=b["settings"], errors=errors, w=b["declared"]["sand_mass_fraction"],
             selected=b["selected"], candidates=b["candidates"], rounds=b["rounds"],
-            fig_force=force_figure(diag), fig_residual=residual_figure(diag))
+            fig_force=ctx["figure"](force_figure, diag), fig_residual=ctx["figure"](residual_figure, diag))
 
 
 MODEL = DiagnosisSection()

@@ -146,7 +146,7 @@ class FrictionBandSection:
         from pjreport.render import jinja_env
 
         return jinja_env().from_string(TEMPLATE).render(band=band, rows=rows, comments=comments,
-                                                        fig=band_figure(band, others, rows))
+                                                        fig=ctx["figure"](band_figure, band, others, rows))
 
 
 MODEL = FrictionBandSection()

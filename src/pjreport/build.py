@@ -1,12 +1,14 @@
 """``pjreport build``: project file -> results.json, report.html, report.pdf (atomically)."""
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 from typing import Callable
 
 from pjreport.cache import DiskCache
 from pjreport.contracts import RunContext
 from pjreport.outputs import write_report_outputs
+from pjreport.pdf_worker import PdfWorker
 
 
 def default_outdir(project_path: Path) -> Path:
@@ -56,12 +58,15 @@ def build_project(project_path, outdir, formats: set[str], use_cache: bool, prog
     from pjreport.results import dumps
 
     project_path = Path(project_path)
-    loaded, outcome, results = compute(project_path, registry, use_cache, progress, measured)
+    with contextlib.ExitStack() as stack:
+        # WeasyPrint starts up in its own process while the results are computed
+        worker = stack.enter_context(PdfWorker()) if "pdf" in formats else None
+        loaded, outcome, results = compute(project_path, registry, use_cache, progress, measured)
 
-    def render_report(want_pdf: bool):
-        progress("rendering report", 0.95)
-        return render(loaded, registry, outcome, results, want_pdf=want_pdf)
+        def render_report(want_pdf: bool):
+            progress("rendering report", 0.95)
+            return render(loaded, registry, outcome, results, want_pdf=want_pdf, pdf_worker=worker)
 
-    return write_report_outputs(Path(outdir) if outdir else default_outdir(project_path), formats,
-                                {"json": "results.json", "html": "report.html", "pdf": "report.pdf"},
-                                dumps(results) if "json" in formats else "", render_report)
+        return write_report_outputs(Path(outdir) if outdir else default_outdir(project_path), formats,
+                                    {"json": "results.json", "html": "report.html", "pdf": "report.pdf"},
+                                    dumps(results) if "json" in formats else "", render_report)

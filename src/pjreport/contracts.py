@@ -448,8 +448,13 @@ class MeasuredEffect(Model, Protocol):
 
 @runtime_checkable
 class ReportSection(Model, Protocol):
-    """A section of the report. ``render(ctx)`` gets ``{"loaded", "outcome", "results", "registry"}``
-    and returns an HTML fragment (user data escaped) or None to leave the section out."""
+    """A section of the report. ``render(ctx)`` gets ``{"loaded", "outcome", "results", "registry",
+    "figure"}`` and returns an HTML fragment (user data escaped) or None to leave the section out.
+
+    ``ctx["figure"](draw, *args)`` returns the markup to put where a figure goes; ``draw(*args)``
+    (SVG via ``pjreport.figures.svg_of``, or an ``<img>`` with a data: URL) runs later, in the
+    figure process, while the page is laid out. ``draw`` and ``args`` are used after
+    ``render`` returns: pass data, not objects that change."""
 
     order: int
 

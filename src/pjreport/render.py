@@ -226,9 +226,21 @@ def _visible_text(page: str) -> str:
 FIGURE_URL = "pjreport-figure:"  # figures still being drawn when the layout starts: <img src="pjreport-figure:NAME">
 
 
+_DATA_IMG = re.compile(r'^\s*<img\b[^>]*\bsrc="data:([^;"]+);base64,([^"]+)"')
+
+
+def figure_bytes(markup: str) -> tuple[bytes, str]:
+    """A drawn figure (inline ``<svg>`` or ``<img src="data:...;base64,...">``) as image bytes and type."""
+    m = _DATA_IMG.match(markup)
+    if m:
+        return base64.b64decode(m.group(2)), m.group(1)
+    return markup.encode("utf-8"), "image/svg+xml"
+
+
 class RestrictedFetcher:
     """WeasyPrint URL fetcher: data: URLs, files under ``roots``, and the figures of
-    ``figures`` (name -> SVG text, called when WeasyPrint reaches the image) only."""
+    ``figures`` (name -> SVG or data-URL ``<img>`` markup, called when WeasyPrint reaches
+    the image) only."""
 
     def __init__(self, roots: list[Path], figures: Callable[[str], str] | None = None):
         self.roots = [r.resolve() for r in roots]
@@ -246,11 +258,11 @@ class RestrictedFetcher:
                     return super().fetch(url, headers)
                 if url.startswith(FIGURE_URL) and outer.figures is not None:
                     try:
-                        svg = outer.figures(url[len(FIGURE_URL):])
+                        body, mime = figure_bytes(outer.figures(url[len(FIGURE_URL):]))
                     except BaseException as exc:
                         outer.error = exc
                         raise FatalURLFetchingError(f"figure {url} failed") from exc
-                    return URLFetcherResponse(url, body=svg.encode("utf-8"), headers={"Content-Type": "image/svg+xml"})
+                    return URLFetcherResponse(url, body=body, headers={"Content-Type": mime})
                 if url.startswith("file://"):
                     from urllib.parse import unquote, urlparse
 

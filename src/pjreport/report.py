@@ -12,7 +12,7 @@ import hashlib
 import os
 import re
 import time
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 from markupsafe import Markup
@@ -281,60 +281,100 @@ def plot_figures(loaded, registry, outcome, results: dict) -> dict[str, Any]:
     return {
         "envelopes": figures.envelope_figure(results, p.pipe.allowable_jacking_force / 1e3, jack / 1e3 if jack else None),
         "components": figures.components_figure(results, "best"),
-        "normal": normal[0] if normal else None, "normal_at_m": normal[1] if normal else None,
+        "normal": normal[0] if normal else None,
     }
 
 
-def sensitivity_figure(loaded, registry, results: dict) -> dict[str, Any]:
-    """The sensitivity reruns (see :mod:`pjreport.sensitivity`), their table rows and tornado figure."""
+def sensitivity_rows(loaded, registry, results: dict) -> dict[str, Any]:
+    """The sensitivity reruns (see :mod:`pjreport.sensitivity`): table rows and surrogate id."""
     from pjreport import sensitivity
 
     base = {k: env["max_force_kN"] for k, env in results["envelopes"].items()}
-    rows = sensitivity.tornado(loaded, registry, base)
-    best = sensitivity.for_envelope(rows, "best")
-    return {"tornado": figures.tornado_figure(best, results["envelopes"]["best"]["max_force_kN"], "best estimate"),
-            "sensitivity": rows, "sensitivity_surrogate": sensitivity.surrogate(loaded.model, registry)}
+    return {"sensitivity": sensitivity.tornado(loaded, registry, base, split=True),
+            "sensitivity_surrogate": sensitivity.surrogate(loaded.model, registry)}
 
 
-_FIGURE_NAMES = ("envelopes", "components", "normal")  # the figures of plot_figures
+def tornado(sens: dict[str, Any], results: dict) -> Markup:
+    from pjreport import sensitivity
+
+    best = sensitivity.for_envelope(sens["sensitivity"], "best")
+    return figures.tornado_figure(best, results["envelopes"]["best"]["max_force_kN"], "best estimate")
 
 
-def _hole(name: str) -> str:
+def _hole(name: str) -> Markup:
     from pjreport.render import FIGURE_URL
 
-    return f'<img class="svg" alt="figure" src="{FIGURE_URL}{name}">'
+    return Markup(f'<img class="svg" alt="figure" src="{FIGURE_URL}{name}">')
+
+
+_HOLE = re.compile(r'<img class="svg" alt="figure" src="pjreport-figure:([^"]+)">')
+
+
+class LazyFigures:
+    """Figures drawn later: ``named(prefix)`` is a ``figure(draw, *args)`` that returns a
+    placeholder now and leaves ``draw(*args)`` (SVG or ``<img>`` markup) to :meth:`draw_all`.
+
+    Report sections get it as ``ctx["figure"]``, so the page is laid out while the figure
+    child draws (see :func:`render`). Names are the section id and a counter: the same
+    report gives the same names."""
+
+    def __init__(self):
+        self.jobs: list[tuple[str, Callable[..., Any], tuple]] = []
+
+    def named(self, prefix: str) -> Callable[..., Markup]:
+        def figure(draw: Callable[..., Any], *args: Any) -> Markup:
+            name = f"{prefix}-{sum(j[0].startswith(prefix + '-') for j in self.jobs) + 1}"
+            self.jobs.append((name, draw, args))
+            return _hole(name)
+
+        return figure
+
+    def draw_all(self):
+        for name, draw, args in self.jobs:
+            yield name, Markup(draw(*args))
 
 
 def figure_placeholders(outcome) -> dict[str, Any]:
-    """What :func:`plot_figures` returns, with ``<img src="pjreport-figure:NAME">`` for each figure:
-    the page is laid out while the figures are drawn (see :func:`render`)."""
+    """The figures of the figure section as ``<img src="pjreport-figure:NAME">`` placeholders."""
     i = figures.normal_stress_station(outcome, outcome.representative_index)
-    holes = {name: Markup(_hole(name)) for name in _FIGURE_NAMES}
+    holes = {name: _hole(name) for name in ("envelopes", "components", "normal", "tornado")}
     return {**holes, "normal": holes["normal"] if i is not None else None,
             "normal_at_m": float(outcome.stations_m[i]) if i is not None else None}
 
 
 def fill_figures(page: str, drawn: dict[str, Any]) -> str:
-    """The page with each placeholder of :func:`figure_placeholders` replaced by its inline SVG."""
-    for name in _FIGURE_NAMES:
-        if drawn.get(name) is not None:
-            page = page.replace(_hole(name), str(drawn[name]), 1)
-    return page
+    """The page with each placeholder replaced by its drawing (inline SVG for the HTML report)."""
+    return _HOLE.sub(lambda m: str(drawn[m.group(1)]), page)
 
 
-def figure_context(loaded, registry, outcome, results: dict) -> dict[str, Any]:
-    return {**plot_figures(loaded, registry, outcome, results), **sensitivity_figure(loaded, registry, results)}
-
-
-def sensitivity_and_sections(loaded, registry, outcome, results: dict) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    return sensitivity_figure(loaded, registry, results), plugin_sections(loaded, registry, outcome, results)
+def report_work(loaded, registry, outcome, results: dict):
+    """What the page needs besides the context, in the order the layout needs it: first the
+    sensitivity rows and the plugin sections (text with figure placeholders), then each
+    figure as ``(name, markup)``. Runs in the figure child (see :func:`render`)."""
+    sens = sensitivity_rows(loaded, registry, results)
+    lazy = LazyFigures()
+    yield sens, plugin_sections(loaded, registry, outcome, results, lazy)
+    for name, drawing in plot_figures(loaded, registry, outcome, results).items():
+        if drawing is not None:
+            yield name, drawing
+    yield "tornado", tornado(sens, results)
+    yield from lazy.draw_all()
 
 
 # ------------------------------------------------------------------------ plugin sections, provenance
-def plugin_sections(loaded, registry, outcome, results: dict) -> list[dict[str, Any]]:
+def eager_figure(draw: Callable[..., Any], *args: Any) -> Markup:
+    """``ctx["figure"]`` drawing at once (no placeholder)."""
+    return Markup(draw(*args))
+
+
+def plugin_sections(loaded, registry, outcome, results: dict, lazy: LazyFigures | None = None) -> list[dict[str, Any]]:
+    """The fragments of the report-section plugins; their ``ctx["figure"]`` draws at once,
+    or leaves a placeholder in ``lazy``."""
     out = []
     for sid, section in sorted(registry.models["report_section"].items(), key=lambda kv: (kv[1].order, kv[0])):
-        fragment = section.render({"loaded": loaded, "outcome": outcome, "results": results, "registry": registry})
+        figure = lazy.named(f"sec-{sid}") if lazy is not None else eager_figure
+        fragment = section.render({"loaded": loaded, "outcome": outcome, "results": results, "registry": registry,
+                                   "figure": figure})
         if fragment:
             out.append({"id": sid, "title": section.title, "html": fragment,
                         "provisional": bool(getattr(section, "provisional", False))})
@@ -361,17 +401,15 @@ def toc(extra: list[dict]) -> list[dict[str, str]]:
 
 
 # ------------------------------------------------------------------------ the context
-def context(loaded, registry, outcome, results: dict, fig: dict | None = None,
-            extra: list[dict] | None = None) -> dict[str, Any]:
-    """The template's data; ``fig`` is :func:`figure_context` and ``extra`` :func:`plugin_sections`
-    when already computed."""
+def context(loaded, registry, outcome, results: dict, fig: dict, extra: list[dict]) -> dict[str, Any]:
+    """The template's data; ``fig`` holds the figure placeholders and the sensitivity rows,
+    ``extra`` the :func:`plugin_sections`."""
     p = loaded.model
     i = outcome.representative_index
     date = build_date(p)
     raw_text = loaded.raw.decode("utf-8")
     inputs = input_rows(p, loaded.data, raw_text)
     assumption_list, aref = assumptions(inputs)
-    extra = extra if extra is not None else plugin_sections(loaded, registry, outcome, results)
     cited = cited_text(outcome, results)
     return {
         "p": p, "title": p.report.title, "version": __version__, "date": date, "paper": p.report.paper,
@@ -387,7 +425,7 @@ def context(loaded, registry, outcome, results: dict, fig: dict | None = None,
         "face_rows": face_rows(outcome, registry, results, i), "station_rows": station_rows(outcome, results),
         "table_spacing": table_spacing(float(outcome.stations_m[-1] - outcome.stations_m[0])),
         "n_stations": len(results["stations_m"]),
-        "fig": fig if fig is not None else figure_context(loaded, registry, outcome, results),
+        "fig": fig,
         "extra_sections": extra, "provisional_models": [m for m in outcome.models_used if m["provisional"]],
         "project_sources": project_sources(raw_text), "raw_project": raw_text, "project_file": loaded.path.name,
         "provenance": results["provenance"], "plugins": registry.plugins, "assets": asset_hashes(),
@@ -406,41 +444,49 @@ def attachment_files(loaded, results: dict) -> list[tuple[str, bytes, str, str]]
 
 
 def warm_up_weasyprint() -> None:
-    """Import WeasyPrint and lay out a line (Pango, fontconfig, cffi types): about half a
-    second that overlaps with the figures being drawn in the child process."""
+    """Import WeasyPrint and lay out a line (Pango, fontconfig, cffi types): about 0.7 s that
+    overlaps with the sensitivity reruns in the figure child."""
     import weasyprint
 
     weasyprint.HTML(string="<p>pjreport</p>").render()
 
 
-def render(loaded, registry, outcome, results: dict, want_pdf: bool) -> tuple[str, bytes | None]:
-    """HTML and PDF. The two cores share the work: one forked child draws the result figures,
-    another runs the sensitivity and the report-section plugins, while this process starts
-    WeasyPrint. The page is rendered with placeholders for the result figures, and WeasyPrint
-    asks for each figure only when its layout gets there (about the middle of the report),
-    so the drawing overlaps with the parsing and styling of the page."""
+def render(loaded, registry, outcome, results: dict, want_pdf: bool, pdf_worker=None) -> tuple[str, bytes | None]:
+    """HTML and PDF. One forked child (:func:`report_work`) runs the sensitivity and the
+    report-section plugins, then draws every figure, while WeasyPrint starts (in
+    ``pdf_worker``, a :class:`pjreport.pdf_worker.PdfWorker` started before the results
+    were computed, else here); the page is rendered with placeholders for the figures,
+    and WeasyPrint asks for each figure only when its layout gets there, so the drawing
+    overlaps with the layout."""
     from pjreport import background
     from pjreport.results import dumps
 
-    plots = background.start(plot_figures, loaded, registry, outcome, results)
-    others = background.start(sensitivity_and_sections, loaded, registry, outcome, results)
-    if want_pdf:
-        warm_up_weasyprint()
-    tornado, extra = others()
-    ctx = context(loaded, registry, outcome, results, fig={**figure_placeholders(outcome), **tornado}, extra=extra)
-    # figure text comes from the results and the project file: its characters join the font subset
-    page = render_html(ctx, more_text=dumps(results) + loaded.raw.decode("utf-8"))
-    drawn: dict[str, Any] = {}
+    work = background.Stream(report_work, loaded, registry, outcome, results)
+    try:
+        if want_pdf and pdf_worker is None:
+            warm_up_weasyprint()
+        sens, extra = work.next()
+        ctx = context(loaded, registry, outcome, results, fig={**figure_placeholders(outcome), **sens}, extra=extra)
+        # figure text comes from the results and the project file: its characters join the font subset
+        page = render_html(ctx, more_text=dumps(results) + loaded.raw.decode("utf-8"))
+        drawn: dict[str, Any] = {}
 
-    def figure(name: str) -> str:
-        if not drawn:
-            drawn.update(plots())
-        return str(drawn[name])
+        def figure(name: str) -> str:
+            while name not in drawn:
+                try:
+                    drawn.update([work.next()])
+                except StopIteration:
+                    raise KeyError(f"report figure {name!r} was never drawn") from None
+            return str(drawn[name])
 
-    pdf = None
-    if want_pdf:
-        pdf = render_pdf(page, loaded.directory, [loaded.directory], files=attachment_files(loaded, results),
+        pdf = None
+        if want_pdf:
+            layout = pdf_worker.render_pdf if pdf_worker is not None else render_pdf
+            pdf = layout(page, loaded.directory, [loaded.directory], files=attachment_files(loaded, results),
                          when=pdf_timestamp(ctx["date"]), figures=figure)
-    if not drawn:
-        drawn.update(plots())
+        for name in _HOLE.findall(page):
+            figure(name)
+        work.finish()
+    finally:
+        work.close()
     return fill_figures(page, drawn), pdf

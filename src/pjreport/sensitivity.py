@@ -3,8 +3,8 @@
 Each input is set to a low and a high value in a copy of the validated project
 (``model_copy(update=...)``) and the whole pipeline is run again, so the figure shows
 what the models actually do, interactions included. One analytical run takes a few
-tens of milliseconds, so the ten extra runs cost well under a second (and run beside
-WeasyPrint's start-up, see pjreport.background); a slow (simulation) backend would make
+tens of milliseconds, so the ten extra runs cost under half a second (split over the
+two cores, see :func:`tornado`); a slow (simulation) backend would make
 them expensive, see docs/report.md.
 
 The friction coefficient is not a project input but a table value: when the friction
@@ -151,17 +151,28 @@ def _with_default(pair, registry):
     return p, override or registry
 
 
-def tornado(loaded, registry, base: dict[str, float] | None = None) -> list[dict[str, Any]]:
+def tornado(loaded, registry, base: dict[str, float] | None = None, split: bool = False) -> list[dict[str, Any]]:
     """Rows: label, range, and per envelope the max force (kN) at the low and high input.
 
     With a surrogate normal-force model (see :func:`surrogate`) the reruns give the
-    surrogate's changes, added to ``base`` (the max forces of the real run, kN per envelope)."""
-    rows = []
+    surrogate's changes, added to ``base`` (the max forces of the real run, kN per envelope).
+    ``split`` runs the second half of the inputs in a forked child (the report uses the
+    idle second core); the rows are the same either way."""
+    from pjreport import background
+
     shift = {}
     if base is not None and surrogate(loaded.model, registry) is not None:
         ref = _max_forces(loaded, loaded.model, registry)
         shift = {k: base[k] - ref[k] for k in ref if k in base}
-    for v in variations(loaded.model):
+    todo = variations(loaded.model)
+    half = len(todo) // 2 if split else len(todo)
+    rest = background.start(_rows, loaded, registry, todo[half:], shift) if todo[half:] else (lambda: [])
+    return _rows(loaded, registry, todo[:half], shift) + rest()
+
+
+def _rows(loaded, registry, todo: list[Variation], shift: dict[str, float]) -> list[dict[str, Any]]:
+    rows = []
+    for v in todo:
         lo = _max_forces(loaded, *_with_default(v.low(loaded.model, registry), registry))
         hi = _max_forces(loaded, *_with_default(v.high(loaded.model, registry), registry))
         lo = {k: x + shift.get(k, 0.0) for k, x in lo.items()}

@@ -218,11 +218,11 @@ class DemNormalSection:
                                f"<td>{r['n_contacts']}</td><td>{r['shear_N_per_m'] / 1e3:.1f}</td></tr>" for n, r in comp.items())
                      + f"</tbody></table><p class=\"small\">{n2} differs from {n1} by {d:+.0f} % in N' (paper: the two give "
                      "similar results).</p>")
-        polar = polar_figure([(n, ex[n]["key_results"][rep], c, "-") for n, c in
+        polar = ctx["figure"](polar_figure, [(n, ex[n]["key_results"][rep], c, "-") for n, c in
                               (("upper", "#c0392b"), ("best", "#1f5fa8"), ("lower", "#27864a"))]
                              + ([(f"upper, {list(comp)[1]}", list(comp.values())[1], "#c0392b", ":")] if comp else []))
-        chains = chain_figure([(f"{n} ({ex[n]['key_results'][rep]['N_per_m'] / 1e3:.0f} kN/m)", ex[n]["key_results"][rep])
-                               for n in ("upper", "lower")])
+        chains = ctx["figure"](chain_figure, [(f"{n} ({ex[n]['key_results'][rep]['N_per_m'] / 1e3:.0f} kN/m)",
+                                               ex[n]["key_results"][rep]) for n in ("upper", "lower")])
         h.append(f"<figure>{polar}<figcaption class=\"small\">Normal stress of the soil-pipe contacts in 10° bins at "
                  f"x = {outcome.sections[rep].chainage_m:.1f} m.</figcaption></figure>")
         h.append(f"<figure>{chains}<figcaption class=\"small\">Force chains around the pipe (contact forces above the mean, "
