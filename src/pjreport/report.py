@@ -347,16 +347,23 @@ def fill_figures(page: str, drawn: dict[str, Any]) -> str:
     return _HOLE.sub(lambda m: str(drawn[m.group(1)]), page)
 
 
-def report_work(loaded, registry, outcome, results: dict):
-    """What the page needs besides the context, in the order the layout needs it: first the
-    sensitivity rows and the plugin sections (text with figure placeholders), then each
-    figure as ``(name, markup)``. Runs in the figure child (see :func:`render`)."""
-    sens = sensitivity_rows(loaded, registry, results)
-    lazy = LazyFigures()
-    yield sens, plugin_sections(loaded, registry, outcome, results, lazy)
+RESULT_FIGURES = ("envelopes", "components", "normal")  # what plot_figures draws
+
+
+def result_figures(loaded, registry, outcome, results: dict):
+    """The result figures as ``(name, markup)``: one figure child (see :func:`render`)."""
     for name, drawing in plot_figures(loaded, registry, outcome, results).items():
         if drawing is not None:
             yield name, drawing
+
+
+def report_work(loaded, registry, outcome, results: dict):
+    """What the page needs besides the context and the result figures: first the
+    sensitivity rows and the plugin sections (text with figure placeholders), then the
+    tornado and the sections' figures as ``(name, markup)``. The other figure child."""
+    sens = sensitivity_rows(loaded, registry, results)
+    lazy = LazyFigures()
+    yield sens, plugin_sections(loaded, registry, outcome, results, lazy)
     yield "tornado", tornado(sens, results)
     yield from lazy.draw_all()
 
@@ -452,8 +459,9 @@ def warm_up_weasyprint() -> None:
 
 
 def render(loaded, registry, outcome, results: dict, want_pdf: bool, pdf_worker=None) -> tuple[str, bytes | None]:
-    """HTML and PDF. One forked child (:func:`report_work`) runs the sensitivity and the
-    report-section plugins, then draws every figure, while WeasyPrint starts (in
+    """HTML and PDF. One forked child draws the result figures (:func:`result_figures`),
+    another (:func:`report_work`) runs the sensitivity and the report-section plugins, then
+    draws the tornado and the sections' figures, while WeasyPrint starts (in
     ``pdf_worker``, a :class:`pjreport.pdf_worker.PdfWorker` started before the results
     were computed, else here); the page is rendered with placeholders for the figures,
     and WeasyPrint asks for each figure only when its layout gets there, so the drawing
@@ -461,6 +469,7 @@ def render(loaded, registry, outcome, results: dict, want_pdf: bool, pdf_worker=
     from pjreport import background
     from pjreport.results import dumps
 
+    plots = background.Stream(result_figures, loaded, registry, outcome, results)
     work = background.Stream(report_work, loaded, registry, outcome, results)
     try:
         if want_pdf and pdf_worker is None:
@@ -474,7 +483,7 @@ def render(loaded, registry, outcome, results: dict, want_pdf: bool, pdf_worker=
         def figure(name: str) -> str:
             while name not in drawn:
                 try:
-                    drawn.update([work.next()])
+                    drawn.update([(plots if name in RESULT_FIGURES else work).next()])
                 except StopIteration:
                     raise KeyError(f"report figure {name!r} was never drawn") from None
             return str(drawn[name])
@@ -486,7 +495,9 @@ def render(loaded, registry, outcome, results: dict, want_pdf: bool, pdf_worker=
                          when=pdf_timestamp(ctx["date"]), figures=figure)
         for name in _HOLE.findall(page):
             figure(name)
+        plots.finish()
         work.finish()
     finally:
+        plots.close()
         work.close()
     return fill_figures(page, drawn), pdf
