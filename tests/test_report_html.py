@@ -372,3 +372,35 @@ def test_lazy_section_figures_are_drawn_into_the_html_and_no_placeholder_is_left
     assert "pjreport-figure:" not in html
     section = html[html.index('id="sec-friction_band"'):]
     assert section.index("<svg") < section.index("</section>")  # the band figure, drawn lazily
+
+
+def _box(label: str) -> str:
+    return f"<svg>{label}</svg>"
+
+
+def _fails(label: str) -> str:
+    raise ValueError(f"cannot draw {label}")
+
+
+def test_figure_worker_draws_in_order_and_raises_the_drawing_error():
+    from pjreport.figure_worker import FigureWorker
+
+    with FigureWorker() as w:
+        w.submit("a", _box, "first")
+        w.submit("b", _fails, "second")
+        w.submit("c", lambda: "<svg>local</svg>")  # a lambda does not pickle: drawn here when asked
+        w.submit("d", _box, "fourth")
+        assert w.get("d") == "<svg>fourth</svg>" and w.get("a") == "<svg>first</svg>"
+        assert w.get("c") == "<svg>local</svg>"
+        with pytest.raises(ValueError, match="cannot draw second"):
+            w.get("b")
+
+
+def test_figure_worker_that_dies_is_replaced_by_in_process_drawing():
+    from pjreport.figure_worker import FigureWorker
+
+    with FigureWorker() as w:
+        w.child.kill()
+        w.child.join()
+        w.submit("a", _box, "after the worker died")
+        assert w.get("a") == "<svg>after the worker died</svg>"

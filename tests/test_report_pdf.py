@@ -230,7 +230,9 @@ def test_a_failing_figure_fails_the_render_instead_of_dropping_the_image(monkeyp
     def broken(*args):
         raise RuntimeError("figure backend broke")
 
-    monkeypatch.setattr(report, "plot_figures", broken)
+    from pjreport import figures
+
+    monkeypatch.setattr(figures, "envelope_figure", broken)
     with pytest.raises(RuntimeError, match="figure backend broke"):
         report.render(loaded, registry, outcome, results, want_pdf=True)
 

@@ -1,9 +1,8 @@
 """Run work in a forked child process while the caller goes on.
 
-The report uses it to run the sensitivity, the report-section plugins and the figure
-drawing (matplotlib) on the second core while WeasyPrint starts up and lays the page out
-in the parent. Where fork is not available (Windows, macOS default) the work simply runs
-in process, when its results are asked for.
+The report's sensitivity runs half of its reruns this way on the second core
+(:func:`pjreport.sensitivity.tornado`). Where fork is not available (Windows, macOS
+default) the work simply runs in process, when its results are asked for.
 """
 from __future__ import annotations
 

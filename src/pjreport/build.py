@@ -7,6 +7,7 @@ from typing import Callable
 
 from pjreport.cache import DiskCache
 from pjreport.contracts import RunContext
+from pjreport.figure_worker import FigureWorker
 from pjreport.outputs import write_report_outputs
 from pjreport.pdf_worker import PdfWorker
 
@@ -59,13 +60,15 @@ def build_project(project_path, outdir, formats: set[str], use_cache: bool, prog
 
     project_path = Path(project_path)
     with contextlib.ExitStack() as stack:
-        # WeasyPrint starts up in its own process while the results are computed
-        worker = stack.enter_context(PdfWorker()) if "pdf" in formats else None
+        # WeasyPrint and matplotlib start up in their own processes while the results are computed
+        pdf_worker = stack.enter_context(PdfWorker()) if "pdf" in formats else None
+        figure_worker = stack.enter_context(FigureWorker()) if formats & {"html", "pdf"} else None
         loaded, outcome, results = compute(project_path, registry, use_cache, progress, measured)
 
         def render_report(want_pdf: bool):
             progress("rendering report", 0.95)
-            return render(loaded, registry, outcome, results, want_pdf=want_pdf, pdf_worker=worker)
+            return render(loaded, registry, outcome, results, want_pdf=want_pdf, pdf_worker=pdf_worker,
+                          figure_worker=figure_worker)
 
         return write_report_outputs(Path(outdir) if outdir else default_outdir(project_path), formats,
                                     {"json": "results.json", "html": "report.html", "pdf": "report.pdf"},

@@ -453,8 +453,8 @@ class ReportSection(Model, Protocol):
 
     ``ctx["figure"](draw, *args)`` returns the markup to put where a figure goes; ``draw(*args)``
     (SVG via ``pjreport.figures.svg_of``, or an ``<img>`` with a data: URL) runs later, in the
-    figure process, while the page is laid out. ``draw`` and ``args`` are used after
-    ``render`` returns: pass data, not objects that change."""
+    figure worker, while the page is laid out: ``draw`` a module-level function, ``args``
+    plain data (they are pickled; otherwise the figure is drawn in process)."""
 
     order: int
 

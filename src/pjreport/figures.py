@@ -242,24 +242,28 @@ def normal_stress_station(outcome, index: int) -> int | None:
     return min(avail, key=lambda k: (abs(k - index), k))
 
 
-def normal_stress_figure(outcome, index: int) -> tuple[Markup, float] | None:
-    """Normal stress around the circumference at :func:`normal_stress_station`
-    (0° = crown, clockwise); None when the backend gives no distribution."""
+def normal_stress_curves(outcome, index: int) -> dict[str, dict] | None:
+    """Per envelope the normal stress around the circumference (``angle_rad``, ``stress_Pa``)
+    at :func:`normal_stress_station`; None when the backend gives no distribution."""
     i = normal_stress_station(outcome, index)
     if i is None:
         return None
-    dists = _distributions(outcome)
+    return {name: {"angle_rad": np.asarray(d[i]["angle_rad"]), "stress_Pa": np.asarray(d[i]["stress_Pa"])}
+            for name, d in _distributions(outcome).items() if i in d}
+
+
+def normal_stress_figure(curves: dict[str, dict]) -> Markup:
+    """Polar plot of :func:`normal_stress_curves` (0° = crown, clockwise)."""
     plt = pyplot()
     fig = plt.figure(figsize=(3.4, 3.4))
     ax = fig.add_subplot(projection="polar")
     ax.set_theta_zero_location("N")
     ax.set_theta_direction(-1)
-    for name, d in dists.items():
-        if i in d:
-            ax.plot(d[i]["angle_rad"], d[i]["stress_Pa"] / 1e3, color=COLORS.get(name, "k"), lw=1.2, label=name)
+    for name, c in curves.items():
+        ax.plot(c["angle_rad"], c["stress_Pa"] / 1e3, color=COLORS.get(name, "k"), lw=1.2, label=name)
     ax.set_title("Normal stress on the pipe [kPa]", fontsize=8)
     ax.legend(fontsize=6.5, loc="lower left", bbox_to_anchor=(-0.15, -0.12))
-    return svg_of(fig), float(outcome.stations_m[i])
+    return svg_of(fig)
 
 
 def tornado_figure(rows: list[dict], base_kN: float, label: str) -> Markup:

@@ -8,6 +8,7 @@ limitations, references, appendices.
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import re
@@ -273,16 +274,18 @@ def station_rows(outcome, results: dict, every_m: float | None = None) -> list[d
 
 
 # ------------------------------------------------------------------------ figures, sensitivity
-def plot_figures(loaded, registry, outcome, results: dict) -> dict[str, Any]:
-    """The figures drawn from the results alone: envelopes, components, normal stress."""
+def result_figure_jobs(loaded, outcome, results: dict) -> list[tuple[str, Callable[..., Any], tuple]]:
+    """The figures drawn from the results alone, as ``(name, draw, args)`` jobs of plain data
+    for the figure worker: envelopes, components, normal stress (when the backend gives it)."""
     p = loaded.model
     jack = p.machine.main_jack_capacity
-    normal = figures.normal_stress_figure(outcome, outcome.representative_index)
-    return {
-        "envelopes": figures.envelope_figure(results, p.pipe.allowable_jacking_force / 1e3, jack / 1e3 if jack else None),
-        "components": figures.components_figure(results, "best"),
-        "normal": normal[0] if normal else None,
-    }
+    jobs = [("envelopes", figures.envelope_figure,
+             (results, p.pipe.allowable_jacking_force / 1e3, jack / 1e3 if jack else None)),
+            ("components", figures.components_figure, (results, "best"))]
+    curves = figures.normal_stress_curves(outcome, outcome.representative_index)
+    if curves is not None:
+        jobs.append(("normal", figures.normal_stress_figure, (curves,)))
+    return jobs
 
 
 def sensitivity_rows(loaded, registry, results: dict) -> dict[str, Any]:
@@ -294,11 +297,11 @@ def sensitivity_rows(loaded, registry, results: dict) -> dict[str, Any]:
             "sensitivity_surrogate": sensitivity.surrogate(loaded.model, registry)}
 
 
-def tornado(sens: dict[str, Any], results: dict) -> Markup:
+def tornado_job(sens: dict[str, Any], results: dict) -> tuple[Callable[..., Any], tuple]:
     from pjreport import sensitivity
 
     best = sensitivity.for_envelope(sens["sensitivity"], "best")
-    return figures.tornado_figure(best, results["envelopes"]["best"]["max_force_kN"], "best estimate")
+    return figures.tornado_figure, (best, results["envelopes"]["best"]["max_force_kN"], "best estimate")
 
 
 def _hole(name: str) -> Markup:
@@ -312,10 +315,10 @@ _HOLE = re.compile(r'<img class="svg" alt="figure" src="pjreport-figure:([^"]+)"
 
 class LazyFigures:
     """Figures drawn later: ``named(prefix)`` is a ``figure(draw, *args)`` that returns a
-    placeholder now and leaves ``draw(*args)`` (SVG or ``<img>`` markup) to :meth:`draw_all`.
+    placeholder now and keeps ``(name, draw, args)`` in :attr:`jobs` for the figure worker.
 
     Report sections get it as ``ctx["figure"]``, so the page is laid out while the figure
-    child draws (see :func:`render`). Names are the section id and a counter: the same
+    worker draws (see :func:`render`). Names are the section id and a counter: the same
     report gives the same names."""
 
     def __init__(self):
@@ -329,10 +332,6 @@ class LazyFigures:
 
         return figure
 
-    def draw_all(self):
-        for name, draw, args in self.jobs:
-            yield name, Markup(draw(*args))
-
 
 def figure_placeholders(outcome) -> dict[str, Any]:
     """The figures of the figure section as ``<img src="pjreport-figure:NAME">`` placeholders."""
@@ -345,27 +344,6 @@ def figure_placeholders(outcome) -> dict[str, Any]:
 def fill_figures(page: str, drawn: dict[str, Any]) -> str:
     """The page with each placeholder replaced by its drawing (inline SVG for the HTML report)."""
     return _HOLE.sub(lambda m: str(drawn[m.group(1)]), page)
-
-
-RESULT_FIGURES = ("envelopes", "components", "normal")  # what plot_figures draws
-
-
-def result_figures(loaded, registry, outcome, results: dict):
-    """The result figures as ``(name, markup)``: one figure child (see :func:`render`)."""
-    for name, drawing in plot_figures(loaded, registry, outcome, results).items():
-        if drawing is not None:
-            yield name, drawing
-
-
-def report_work(loaded, registry, outcome, results: dict):
-    """What the page needs besides the context and the result figures: first the
-    sensitivity rows and the plugin sections (text with figure placeholders), then the
-    tornado and the sections' figures as ``(name, markup)``. The other figure child."""
-    sens = sensitivity_rows(loaded, registry, results)
-    lazy = LazyFigures()
-    yield sens, plugin_sections(loaded, registry, outcome, results, lazy)
-    yield "tornado", tornado(sens, results)
-    yield from lazy.draw_all()
 
 
 # ------------------------------------------------------------------------ plugin sections, provenance
@@ -452,52 +430,43 @@ def attachment_files(loaded, results: dict) -> list[tuple[str, bytes, str, str]]
 
 def warm_up_weasyprint() -> None:
     """Import WeasyPrint and lay out a line (Pango, fontconfig, cffi types): about 0.7 s that
-    overlaps with the sensitivity reruns in the figure child."""
+    overlaps with the figure drawing (when no PDF worker was started)."""
     import weasyprint
 
     weasyprint.HTML(string="<p>pjreport</p>").render()
 
 
-def render(loaded, registry, outcome, results: dict, want_pdf: bool, pdf_worker=None) -> tuple[str, bytes | None]:
-    """HTML and PDF. One forked child draws the result figures (:func:`result_figures`),
-    another (:func:`report_work`) runs the sensitivity and the report-section plugins, then
-    draws the tornado and the sections' figures, while WeasyPrint starts (in
-    ``pdf_worker``, a :class:`pjreport.pdf_worker.PdfWorker` started before the results
-    were computed, else here); the page is rendered with placeholders for the figures,
-    and WeasyPrint asks for each figure only when its layout gets there, so the drawing
-    overlaps with the layout."""
-    from pjreport import background
+def render(loaded, registry, outcome, results: dict, want_pdf: bool, pdf_worker=None,
+           figure_worker=None) -> tuple[str, bytes | None]:
+    """HTML and PDF. The figure worker (:class:`pjreport.figure_worker.FigureWorker`, started
+    before the results were computed, else here) draws the figures while this process runs
+    the sensitivity and the report-section plugins and renders the page with figure
+    placeholders; the PDF worker (:class:`pjreport.pdf_worker.PdfWorker`, WeasyPrint started
+    during the compute, else WeasyPrint in this process) lays it out and asks for each
+    figure when it builds that image's box."""
+    from pjreport.figure_worker import FigureWorker
     from pjreport.results import dumps
 
-    plots = background.Stream(result_figures, loaded, registry, outcome, results)
-    work = background.Stream(report_work, loaded, registry, outcome, results)
-    try:
+    with contextlib.ExitStack() as stack:
+        drawer = figure_worker if figure_worker is not None else stack.enter_context(FigureWorker())
+        for name, draw, args in result_figure_jobs(loaded, outcome, results):
+            drawer.submit(name, draw, *args)
         if want_pdf and pdf_worker is None:
             warm_up_weasyprint()
-        sens, extra = work.next()
+        sens = sensitivity_rows(loaded, registry, results)
+        draw, args = tornado_job(sens, results)
+        drawer.submit("tornado", draw, *args)
+        lazy = LazyFigures()
+        extra = plugin_sections(loaded, registry, outcome, results, lazy)
+        for name, draw, args in lazy.jobs:
+            drawer.submit(name, draw, *args)
         ctx = context(loaded, registry, outcome, results, fig={**figure_placeholders(outcome), **sens}, extra=extra)
         # figure text comes from the results and the project file: its characters join the font subset
         page = render_html(ctx, more_text=dumps(results) + loaded.raw.decode("utf-8"))
-        drawn: dict[str, Any] = {}
-
-        def figure(name: str) -> str:
-            while name not in drawn:
-                try:
-                    drawn.update([(plots if name in RESULT_FIGURES else work).next()])
-                except StopIteration:
-                    raise KeyError(f"report figure {name!r} was never drawn") from None
-            return str(drawn[name])
-
         pdf = None
         if want_pdf:
             layout = pdf_worker.render_pdf if pdf_worker is not None else render_pdf
             pdf = layout(page, loaded.directory, [loaded.directory], files=attachment_files(loaded, results),
-                         when=pdf_timestamp(ctx["date"]), figures=figure)
-        for name in _HOLE.findall(page):
-            figure(name)
-        plots.finish()
-        work.finish()
-    finally:
-        plots.close()
-        work.close()
+                         when=pdf_timestamp(ctx["date"]), figures=drawer.get)
+        drawn = {name: drawer.get(name) for name in _HOLE.findall(page)}
     return fill_figures(page, drawn), pdf
