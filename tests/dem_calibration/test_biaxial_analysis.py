@@ -90,3 +90,10 @@ def test_varying_pattern_acceleration_is_table5_form():
 def test_inertial_number():
     # 0.2 /s, d = 9 mm, rho = 2000 kg/m3, p = 100 kPa
     assert B.inertial_number(0.2, 0.009, 2000.0, 100e3) == pytest.approx(0.2 * 0.009 * math.sqrt(0.02))
+
+
+def test_strain_rate_for_inertial_number_inverts_it():
+    rate = B.strain_rate_for_inertial_number(1.3e-4, 0.009, 2000.0, 100e3)
+    assert B.inertial_number(rate, 0.009, 2000.0, 100e3) == pytest.approx(1.3e-4)
+    # same I: the rate grows as sqrt(sigma3)
+    assert B.strain_rate_for_inertial_number(1.3e-4, 0.009, 2000.0, 400e3) == pytest.approx(2 * rate)

@@ -82,3 +82,63 @@ def test_run_calibration_contract_on_a_tiny_specimen(tmp_path):
     assert out["target_friction_angle_deg"] == 38.0
     assert 0.141 <= out["porosity"]["specimen_measured"] <= 0.155
     assert len(out["path"]) == 2
+
+
+def test_response_surface_with_prior_slopes_through_one_point():
+    """One tested point + prior slopes: the surface is the prior through that point."""
+    prior = {"kn": (1.0, 0.5), "mu": (0.1, 6.0)}     # the slopes of fake_point
+    rs = K.ResponseSurface(["kn", "mu"], prior)
+    rs.fit([fake_point(1e8, 1.2)])
+    e, phi = rs.predict({"kn": 0.9e8, "mu": 1.5})
+    ref = fake_point(0.9e8, 1.5)
+    assert e == pytest.approx([r["e50"] for r in ref["results"]], rel=1e-6)
+    assert phi == pytest.approx(ref["phi_deg"], abs=1e-6)
+
+
+def test_data_override_a_wrong_prior_once_points_spread():
+    rs = K.ResponseSurface(["kn", "mu"], {"kn": (0.5, 0.0), "mu": (0.5, 1.0)}, prior_weight=1e-4)
+    rs.fit([fake_point(2e8, 2.0), fake_point(1.4e8, 2.0), fake_point(2e8, 1.4)])
+    assert rs.coef_e[1] == pytest.approx(np.full(5, 1.0), abs=1e-3)   # d ln E50 / d ln kn
+    assert rs.coef_phi[2] == pytest.approx(6.0, abs=1e-2)               # d phi / d ln mu
+
+
+def test_prior_slopes_design_is_the_start_point_alone(monkeypatch):
+    """With a prior for every fitted parameter, no star points are tested."""
+    cfg = CalibrationConfig.model_validate({
+        "targets": {"sigma3_kPa": [100, 200], "e50_MPa": [30, 32]},
+        "fit": {"parameters": ["kn", "mu"], "max_iterations": 1,
+                "prior_slopes": {"kn": [1.0, 0.5], "mu": [0.1, 6.0]}}})
+    tested = []
+
+    class FakeLab:
+        def __init__(self, cfg, workdir, progress):
+            self.simulations, self.seconds_per_test, self.targets = 0, [], [30e6, 32e6]
+            self.spec = None
+
+        def prepare(self):
+            return {}
+
+        def evaluate(self, p, full=False):
+            tested.append(dict(p))
+            pt = fake_point(p["kn"], p["mu"])
+            pt["results"] = pt["results"][:2]
+            e = [(r["e50"] - T) / T for r, T in zip(pt["results"], self.targets)]
+            return pt | {"micro": {"kn": p["kn"], "ks": p["kn"], "mu": p["mu"]}, "e50_errors": e,
+                         "objective": float(np.mean(np.square(e))), "goal_met": False}
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(K, "Lab", FakeLab)
+    rec = K.calibrate(cfg, verbose=False)
+    assert len(tested) == 1 + 1 + 1                    # start, one refinement, final full curves
+    assert rec["paper_point"] is not None              # the start is the paper's set here
+    # the refinement moved towards the targets with the prior surface (E50 ~ kn)
+    assert tested[1]["kn"] < tested[0]["kn"]
+
+
+def test_inertial_number_option_in_the_config():
+    cfg = CalibrationConfig.model_validate({"test": {"inertial_number": 1.3e-4}})
+    spec = K.biaxial_spec(cfg, 400e3, K.Microparameters(1e8, 1e8, 1.0), False)
+    assert spec.inertial_number == 1.3e-4
+    assert CalibrationConfig().test.inertial_number is None

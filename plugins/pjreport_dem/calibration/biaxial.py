@@ -77,6 +77,7 @@ class BiaxialSpec:
     check_every: int = 200
     max_consolidation_steps: int = 60000
     axial_strain_rate: float = 0.2              # [1/s], quasi-static, see inertial_number
+    inertial_number: float | None = None        # if set: rate = I sqrt(sigma3 / rho) / d_mean (same I at every sigma3)
     max_axial_strain: float = 0.10
     pattern: str = "constant"
     ramp_steps: int = 10000                     # paper: target rate after 10 000 steps
@@ -103,6 +104,7 @@ class BiaxialResult:
     steps: int
     seconds: float
     inertial_number: float
+    axial_strain_rate: float = float("nan")
     sigma3_error: float = field(init=False)   # mean |s3_measured - s3| / s3 while shearing
     sigma3_at_peak: float = field(init=False)
     e50: float = field(init=False)
@@ -129,7 +131,7 @@ class BiaxialResult:
                 "sigma3_at_peak_kPa": self.sigma3_at_peak / 1e3,
                 "sigma3_mean_error": self.sigma3_error,
                 "steps": self.steps, "seconds": self.seconds,
-                "inertial_number": self.inertial_number}
+                "inertial_number": self.inertial_number, "axial_strain_rate": self.axial_strain_rate}
 
 
 # ---------------------------------------------------------------- evaluation
@@ -211,6 +213,13 @@ def loading_velocity(pattern: str, step: int, ramp_steps: int, v_target: float) 
 def inertial_number(strain_rate: float, mean_diameter: float, density: float, pressure: float) -> float:
     """``I = eps_dot d sqrt(rho / p)``; quasi-static for ``I << 1e-3``."""
     return strain_rate * mean_diameter * math.sqrt(density / pressure)
+
+
+def strain_rate_for_inertial_number(inertial: float, mean_diameter: float, density: float,
+                                    pressure: float) -> float:
+    """Inverse of :func:`inertial_number`: the axial strain rate that gives ``I`` at ``p``
+    (``eps_dot = I sqrt(p / rho) / d``; grows as ``sqrt(p)``)."""
+    return inertial * math.sqrt(pressure / density) / mean_diameter
 
 
 # ---------------------------------------------------------------- the test
@@ -343,6 +352,12 @@ def run_biaxial(sim: Simulation, spec: BiaxialSpec, circle: MeasurementCircle | 
     """Consolidate (unless ``consolidated``), switch to the loading microparameters,
     re-consolidate, shear; returns the curves and E50 / peak / residual."""
     t0 = time.perf_counter()
+    d_mean = 2.0 * float(np.mean(sim.P.r))
+    if spec.inertial_number:
+        # same quasi-static regime at every sigma3 (docs/calibration.md 4d): a fixed rate
+        # gives I ~ 1/sqrt(sigma3), and the low-sigma3 tests were rate-affected
+        spec = replace(spec, axial_strain_rate=strain_rate_for_inertial_number(
+            spec.inertial_number, d_mean, density, spec.sigma3))
     cons = {}
     if not consolidated:
         pre = preconsolidate(sim, spec)
@@ -351,10 +366,10 @@ def run_biaxial(sim: Simulation, spec: BiaxialSpec, circle: MeasurementCircle | 
         cons["consolidation"] = consolidate(sim, spec, spec.consolidation, circle)
     cons["reconsolidation"] = consolidate(sim, spec, spec.loading, circle)
     sim.set_dt(sim.critical_timestep())
-    d_mean = 2.0 * float(np.mean(sim.P.r))
     rec = shear(sim, spec, progress)
     return BiaxialResult(
         sigma3=spec.sigma3, axial_strain=rec["eps_a"], volumetric_strain=rec["eps_v"],
         deviator=rec["q"], sigma1=rec["s1"], sigma3_measured=rec["s3"], consolidation=cons,
         steps=rec["steps"], seconds=time.perf_counter() - t0,
-        inertial_number=inertial_number(spec.axial_strain_rate, d_mean, density, spec.sigma3))
+        inertial_number=inertial_number(spec.axial_strain_rate, d_mean, density, spec.sigma3),
+        axial_strain_rate=spec.axial_strain_rate)

@@ -115,7 +115,8 @@ def biaxial_spec(cfg: CalibrationConfig, sigma3: float, loading: Microparameters
         sigma3=sigma3, consolidation=Microparameters(c.kn_N_per_m, c.ks_N_per_m, c.mu),
         loading=loading, stress_tolerance=t.stress_tolerance,
         preconsolidation=t.preconsolidation_kPa * 1e3 or None,
-        axial_strain_rate=t.axial_strain_rate_per_s, max_axial_strain=t.max_axial_strain,
+        axial_strain_rate=t.axial_strain_rate_per_s, inertial_number=t.inertial_number,
+        max_axial_strain=t.max_axial_strain,
         pattern=t.pattern, ramp_steps=t.ramp_steps, post_peak_rate_factor=t.post_peak_rate_factor,
         stop_after_peak_drop=None if full else t.stop_after_peak_drop)
 
@@ -241,10 +242,19 @@ class Lab:
 
 # ---------------------------------------------------------------- response surface
 class ResponseSurface:
-    """Linear least squares in ``ln p`` for ``ln E50_i`` and ``phi`` (module docstring)."""
+    """Linear least squares in ``ln p`` for ``ln E50_i`` and ``phi`` (module docstring).
 
-    def __init__(self, names: list[str]):
+    ``prior``: optional slopes ``{name: (d ln E50 / d ln p, d phi / d ln p [deg])}`` (e.g. the
+    previous calibration's surface), added as pseudo-observations of weight
+    ``prior_weight`` on the slopes only (ridge towards the prior; the intercepts are free):
+    with one tested point the surface is the prior through that point, and as points
+    spread out (``(delta ln p)^2 >> prior_weight``) the data take over.
+    """
+
+    def __init__(self, names: list[str], prior: dict | None = None, prior_weight: float = 0.01):
         self.names = names
+        self.prior = prior or {}
+        self.prior_weight = prior_weight
 
     def features(self, p: dict) -> np.ndarray:
         return np.array([1.0] + [math.log(p[k]) for k in self.names])
@@ -253,6 +263,19 @@ class ResponseSurface:
         X = np.array([self.features(pt["params"]) for pt in points])
         Ye = np.array([[math.log(r["e50"]) for r in pt["results"]] for pt in points])
         yphi = np.array([pt["phi_deg"] for pt in points])
+        rows, te, tphi = [], [], []
+        w = math.sqrt(self.prior_weight)
+        for j, k in enumerate(self.names):
+            if k in self.prior:
+                row = np.zeros(len(self.names) + 1)
+                row[j + 1] = w
+                rows.append(row)
+                te.append(np.full(Ye.shape[1], w * self.prior[k][0]))
+                tphi.append(w * self.prior[k][1])
+        if rows:
+            X = np.vstack([X, rows])
+            Ye = np.vstack([Ye, te])
+            yphi = np.concatenate([yphi, tphi])
         self.coef_e = np.linalg.lstsq(X, Ye, rcond=None)[0]
         self.coef_phi = np.linalg.lstsq(X, yphi, rcond=None)[0]
 
@@ -295,7 +318,10 @@ def calibrate(cfg: CalibrationConfig, workdir: str | None = None, verbose: bool 
     t0 = time.perf_counter()
     names = list(cfg.fit.parameters)
     n_s3 = len(cfg.targets.sigma3_kPa)
-    prog = Progress(1 + n_s3 + n_s3 * (1 + len(names) + cfg.fit.max_iterations), enabled=verbose,
+    prior = {k: tuple(v) for k, v in (cfg.fit.prior_slopes or {}).items() if k in names}
+    # with a prior slope for every fitted parameter the design is the start point alone
+    n_star = 0 if len(prior) == len(names) else len(names)
+    prog = Progress(1 + n_s3 + n_s3 * (1 + n_star + cfg.fit.max_iterations), enabled=verbose,
                     on_step=on_step)
     lab = Lab(cfg, workdir, prog)
     try:
@@ -306,7 +332,7 @@ def calibrate(cfg: CalibrationConfig, workdir: str | None = None, verbose: bool 
         start = {"kn": cfg.loading.kn_N_per_m, "mu": cfg.loading.mu, "ks_ratio": ratio0}
         fixed = {k: v for k, v in start.items() if k not in names}
         design = [dict(start)]
-        for k in names:
+        for k in (names if n_star else []):
             p = dict(start)
             p[k] = start[k] * math.exp(-cfg.fit.design_step)
             design.append(p)
@@ -316,7 +342,7 @@ def calibrate(cfg: CalibrationConfig, workdir: str | None = None, verbose: bool 
             pt["stage"] = "design"
             path.append(pt)
         targets = np.array(lab.targets)
-        rs = ResponseSurface(names)
+        rs = ResponseSurface(names, prior, cfg.fit.prior_weight)
         for it in range(cfg.fit.max_iterations):
             if any(pt["goal_met"] for pt in path):
                 break
@@ -336,7 +362,8 @@ def calibrate(cfg: CalibrationConfig, workdir: str | None = None, verbose: bool 
             final = lab.evaluate(best["params"], full=True)
             final["stage"] = "final (full curves)"
         return {"config": cfg, "prep": prep, "path": path, "best": best, "final": final,
-                "paper_point": path[0], "simulations": lab.simulations,
+                "paper_point": next((pt for pt in path if _is_paper_set(pt["micro"])), None),
+                "simulations": lab.simulations,
                 "seconds": time.perf_counter() - t0, "seconds_per_test": lab.seconds_per_test,
                 "specimen_spec": lab.spec}
     finally:
@@ -344,6 +371,12 @@ def calibrate(cfg: CalibrationConfig, workdir: str | None = None, verbose: bool 
 
 
 # ---------------------------------------------------------------- JSON contract
+def _is_paper_set(micro: dict) -> bool:
+    from .biaxial import PAPER_LOADING
+
+    return all(math.isclose(micro[k], getattr(PAPER_LOADING, k), rel_tol=1e-9) for k in ("kn", "ks", "mu"))
+
+
 def _jsonable(x):
     if isinstance(x, dict):
         return {str(k): _jsonable(v) for k, v in x.items()}
@@ -410,8 +443,6 @@ def to_contract(rec: dict) -> dict:
         "e50_error_pct": [100 * e for e in final["e50_errors"]],
         "cohesion_kPa": final["cohesion_kPa"],
         "path": [_path_entry(pt, T) for pt in rec["path"]],
-        "paper_microparameters": _path_entry(rec["paper_point"], T)
-        | {"rows": _rows(rec["paper_point"], T)},
         "specimen": {"counts": gen.counts, "paper_table2_counts": list(PAPER_TABLE2_COUNTS),
                      "n_discs": gen.n_discs, "n_clumps": gen.n_clumps,
                      "fractions_back_figured_from_table2": fractions_from_counts(PAPER_TABLE2_COUNTS, area, por.specimen),
@@ -424,6 +455,9 @@ def to_contract(rec: dict) -> dict:
                    "workers": cfg.fit.workers, "cpu_count": os.cpu_count(),
                    "load_average": list(os.getloadavg())},
     }
+    if rec.get("paper_point") is not None:      # only when the paper's set was among the tests
+        out["paper_microparameters"] = (_path_entry(rec["paper_point"], T)
+                                        | {"rows": _rows(rec["paper_point"], T)})
     return _jsonable(out)
 
 

@@ -54,7 +54,8 @@ class ContactSection(BaseModel):
 
 class TestSection(BaseModel):
     model_config = STRICT
-    axial_strain_rate_per_s: float = Field(0.2, gt=0, description="quasi-static platen strain rate (inertial number checked)")
+    axial_strain_rate_per_s: float = Field(0.2, gt=0, description="quasi-static platen strain rate (inertial number checked); unused when inertial_number is set")
+    inertial_number: float | None = Field(None, gt=0, description="if set, each test's axial strain rate gives this inertial number I = eps_dot d_mean sqrt(rho / sigma3) (same quasi-static regime at every sigma3), replacing axial_strain_rate_per_s")
     max_axial_strain: float = Field(0.10, gt=0, le=0.3)
     post_peak_rate_factor: float = Field(3.0, ge=1, description="adaptive rate: platen speed x this once q is 5 % below its peak and 0.5 % strain past it (E50 and the peak at the base rate)")
     pattern: Literal["constant", "decreased", "increased", "varying"] = "constant"
@@ -92,6 +93,10 @@ class FitSection(BaseModel):
     ks_ratio_bounds: tuple[float, float] = (0.1, 1.5)
     design_step: float = Field(0.35, gt=0, description="log step of the star design around the start point")
     trust_region: float = Field(0.7, gt=0, description="each refinement moves a parameter at most by this log step (x2) from the best tested point")
+    prior_slopes: dict[Literal["kn", "mu", "ks_ratio"], tuple[float, float]] | None = Field(
+        None, description="prior surface slopes per parameter: (d ln E50 / d ln p, d phi / d ln p in deg), "
+                          "e.g. from an earlier calibration; with one for every fitted parameter the design is the start point alone")
+    prior_weight: float = Field(0.01, gt=0, description="weight of the prior slopes (a pseudo-observation of (delta ln p)^2 = this)")
     max_iterations: int = Field(3, ge=0, description="response-surface refinements after the design")
     workers: int = Field(1, ge=1, description="parallel processes for the biaxial runs")
 
