@@ -19,7 +19,10 @@ Test (unit thickness, compression positive, gravity off)
   ``sigma_3`` x current height).
 * The paper's 0.01 mm/s is far too slow to simulate literally (~1e10 steps): the
   platens move at a quasi-static axial strain rate ``eps_dot`` checked by the inertial
-  number ``I = eps_dot d_mean sqrt(rho / sigma_3) << 1e-3`` (GDR MiDi 2004).
+  number ``I = eps_dot d_mean sqrt(rho / sigma_3) << 1e-3`` (GDR MiDi 2004), or at the
+  rate that gives a set ``I`` (``BiaxialSpec.inertial_number``: the same quasi-static
+  regime at every ``sigma_3``; at a fixed rate the low-``sigma_3`` peaks are
+  rate-inflated, docs/calibration.md 4d).
 
 Records: axial strain ``eps_a = 1 - H/H0``, volumetric strain ``eps_v = 1 - A/A0``
 (compression positive), ``sigma_1`` = mean platen stress, ``sigma_3`` = mean lateral

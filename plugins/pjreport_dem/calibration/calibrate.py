@@ -10,8 +10,11 @@ Method (few simulations: a sequential response surface in log space)
    (:func:`.biaxial.run_biaxial`, switch to ``p``, re-consolidate, shear until the
    deviator has fallen ``stop_after_peak_drop`` below its peak), giving
    ``E50_i`` and the Mohr-Coulomb ``phi`` over all ``sigma_3``.
-3. Design: the start point (the paper's ``2e8 N/m, mu = 2``) and one point per
-   parameter at ``exp(-design_step)`` times it (a one-sided star).
+3. Design: the start point (``[calibration.loading]``; the paper's ``2e8 N/m, mu = 2``
+   by default) and one point per parameter at ``exp(-design_step)`` times it (a
+   one-sided star); with ``fit.prior_slopes`` for every fitted parameter, the start
+   point alone (the surrogate's slopes come from the prior, see
+   :class:`ResponseSurface`).
 4. Surrogate, least squares over all points evaluated so far::
 
        ln E50_i = a_i + sum_j b_ij ln p_j        (one model per sigma_3)
