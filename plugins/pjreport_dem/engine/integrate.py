@@ -79,11 +79,11 @@ def balance_blocks(ptr, tptr, wptr, bstart):
         b += 1
 
 
-@njit(cache=True, parallel=_prange_only(), error_model="numpy")
-def pair_pass(P, C, prm, model, no_tension, bstart, blk_ov):
-    """Evaluate every disc-disc pair of the Verlet list: writes per-contact results and
-    each particle's sums over its own CSR row into ``P.fx, P.fy, P.tq``."""
-    n = P.x.shape[0]
+@njit(cache=True, error_model="numpy")
+def pair_rows(P, C, prm, model, no_tension, lo, hi):
+    """Evaluate the disc-disc pairs in the Verlet rows ``lo..hi-1``: writes per-contact
+    results and each particle's sums over its own CSR row into ``P.fx, P.fy, P.tq``.
+    Returns the largest overlap / min radius among them."""
     dt = prm[P_DT]
     kn = prm[P_KN]
     ks = prm[P_KS]
@@ -112,91 +112,86 @@ def pair_pass(P, C, prm, model, no_tension, bstart, blk_ov):
     rfy = P.fy
     rtq = P.tq
     lammps = model == 1
-    nblk = bstart.shape[0] - 1
-    for b in prange(nblk):
-        lo = bstart[b]
-        hi = bstart[b + 1]
-        ovr = 0.0
-        for ii in range(lo, hi):
-            i = ii  # signed, for i + 1
-            iu = np.uint64(ii)  # unsigned index: no wrap-around code
-            sfx = 0.0
-            sfy = 0.0
-            stq = 0.0
-            xi = x[iu]
-            yi = y[iu]
-            ri = r[iu]
-            vxi = vx[iu]
-            vyi = vy[iu]
-            wi = w[iu]
-            imi = inv_m[iu]
-            mui = pmu[iu]
-            if mui < 0.0:
-                mui = mu
-            for kk in range(ptr[iu], ptr[i + 1]):
-                # unsigned indices: numba emits no negative-index wrap-around code
-                k = np.uint64(kk)
-                j = np.uint64(cj[k])
-                dx = xi - x[j]
-                dy = yi - y[j]
-                rs = ri + r[j]
-                d2 = dx * dx + dy * dy
-                if d2 >= rs * rs:
-                    hxa[k] = 0.0
-                    hya[k] = 0.0
-                    fcx[k] = 0.0
-                    fcy[k] = 0.0
-                    tqi[k] = 0.0
-                    tqj[k] = 0.0
-                    continue
-                d = math.sqrt(d2)
-                invd = 1.0 / d
-                nx = dx * invd
-                ny = dy * invd
-                ov = rs - d
-                if lammps:
-                    ai = ri
-                    aj = r[j]
-                else:
-                    ai = ri - 0.5 * ov
-                    aj = r[j] - 0.5 * ov
-                meff = 1.0 / (imi + inv_m[j])
-                cn = damping_coeff(meff, kn, gn, bn)
-                ct = damping_coeff(meff, ks, gt, bs)
-                muc = pmu[j]
-                if muc < 0.0:
-                    muc = mu
-                if mui < muc:
-                    muc = mui
-                fx, fy, cross, hx, hy = linear_contact(
-                    nx, ny, ov, vxi - vx[j], vyi - vy[j], wi, w[j], ai, aj, hxa[k], hya[k],
-                    kn, ks, muc, cn, ct, dt, model, no_tension)
-                hxa[k] = hx
-                hya[k] = hy
-                fcx[k] = fx
-                fcy[k] = fy
-                ti = -ai * cross
-                tqi[k] = ti
-                tqj[k] = -aj * cross
-                sfx += fx
-                sfy += fy
-                stq += ti
-                rmin = min(ri, r[j])
-                if ov > ovr * rmin:  # divide only for a new maximum
-                    ovr = ov / rmin
-            # own-row sums (the particle pass adds the transposed contacts)
-            rfx[iu] = sfx
-            rfy[iu] = sfy
-            rtq[iu] = stq
-        blk_ov[b] = ovr
+    ovr = 0.0
+    for ii in range(lo, hi):
+        i = ii  # signed, for i + 1
+        iu = np.uint64(ii)  # unsigned index: no wrap-around code
+        sfx = 0.0
+        sfy = 0.0
+        stq = 0.0
+        xi = x[iu]
+        yi = y[iu]
+        ri = r[iu]
+        vxi = vx[iu]
+        vyi = vy[iu]
+        wi = w[iu]
+        imi = inv_m[iu]
+        mui = pmu[iu]
+        if mui < 0.0:
+            mui = mu
+        for kk in range(ptr[iu], ptr[i + 1]):
+            # unsigned indices: numba emits no negative-index wrap-around code
+            k = np.uint64(kk)
+            j = np.uint64(cj[k])
+            dx = xi - x[j]
+            dy = yi - y[j]
+            rs = ri + r[j]
+            d2 = dx * dx + dy * dy
+            if d2 >= rs * rs:
+                hxa[k] = 0.0
+                hya[k] = 0.0
+                fcx[k] = 0.0
+                fcy[k] = 0.0
+                tqi[k] = 0.0
+                tqj[k] = 0.0
+                continue
+            d = math.sqrt(d2)
+            invd = 1.0 / d
+            nx = dx * invd
+            ny = dy * invd
+            ov = rs - d
+            if lammps:
+                ai = ri
+                aj = r[j]
+            else:
+                ai = ri - 0.5 * ov
+                aj = r[j] - 0.5 * ov
+            meff = 1.0 / (imi + inv_m[j])
+            cn = damping_coeff(meff, kn, gn, bn)
+            ct = damping_coeff(meff, ks, gt, bs)
+            muc = pmu[j]
+            if muc < 0.0:
+                muc = mu
+            if mui < muc:
+                muc = mui
+            fx, fy, cross, hx, hy = linear_contact(
+                nx, ny, ov, vxi - vx[j], vyi - vy[j], wi, w[j], ai, aj, hxa[k], hya[k],
+                kn, ks, muc, cn, ct, dt, model, no_tension)
+            hxa[k] = hx
+            hya[k] = hy
+            fcx[k] = fx
+            fcy[k] = fy
+            ti = -ai * cross
+            tqi[k] = ti
+            tqj[k] = -aj * cross
+            sfx += fx
+            sfy += fy
+            stq += ti
+            rmin = min(ri, r[j])
+            if ov > ovr * rmin:  # divide only for a new maximum
+                ovr = ov / rmin
+        # own-row sums (the particle pass adds the transposed contacts)
+        rfx[iu] = sfx
+        rfy[iu] = sfy
+        rtq[iu] = stq
+    return ovr
 
 
-@njit(cache=True, parallel=_prange_only(), error_model="numpy")
-def particle_pass(P, C, WC, W, prm, model, no_tension, bstart, has_bonds,
-                  blk_disp2, blk_ke, blk_ov):
-    """Gather forces per particle (own-row sums of the pair pass, transpose -, walls,
-    bonds) and integrate."""
-    n = P.x.shape[0]
+@njit(cache=True, error_model="numpy")
+def particle_rows(P, C, WC, W, prm, model, no_tension, has_bonds, lo, hi):
+    """Gather the forces of particles ``lo..hi-1`` (own-row sums of the pair pass,
+    transpose -, walls, bonds) and integrate them.  Returns (largest squared
+    displacement since the list build, kinetic energy, largest wall overlap / radius)."""
     dt = prm[P_DT]
     gx = prm[P_GX]
     gy = prm[P_GY]
@@ -235,93 +230,108 @@ def particle_pass(P, C, WC, W, prm, model, no_tension, bstart, has_bonds,
     bfy = P.bfy
     btq = P.btq
     lammps = model == 1
-    # NB: arrays are bound to locals -- writes through a namedtuple attribute inside
-    # prange are lost (numba 0.68 parfor lowering).
-    nblk = bstart.shape[0] - 1
-    for b in prange(nblk):
-        lo = bstart[b]
-        hi = bstart[b + 1]
-        dmax = 0.0
-        ke = 0.0
-        ovr = 0.0
-        for ii in range(lo, hi):
-            i = ii  # signed, for i + 1
-            iu = np.uint64(ii)  # unsigned index: no wrap-around code
-            fx = pfx[iu]  # own-row sums from the pair pass
-            fy = pfy[iu]
-            t = ptq[iu]
-            for q in range(tptr[iu], tptr[i + 1]):
-                k = np.uint64(tidx[np.uint64(q)])  # unsigned: no wrap-around code
-                fx -= fcx[k]
-                fy -= fcy[k]
-                t += tqj[k]
-            for k in range(wptr[iu], wptr[i + 1]):
-                wl = np.uint64(ww[k])
-                cx, cy = segment_closest(x[iu], y[iu], W[wl, W_P0X], W[wl, W_P0Y],
-                                         W[wl, W_P1X], W[wl, W_P1Y])
-                dx = x[iu] - cx
-                dy = y[iu] - cy
-                d2 = dx * dx + dy * dy
-                ri = r[iu]
-                if d2 >= ri * ri:
-                    whx[k] = 0.0
-                    why[k] = 0.0
-                    wfx[k] = 0.0
-                    wfy[k] = 0.0
-                    wtouch[k] = 0
-                    continue
-                d = math.sqrt(d2)
-                nx = dx / d
-                ny = dy / d
-                ov = ri - d
-                ai = ri if lammps else ri - 0.5 * ov
-                meff = pm[iu]
-                wkn = W[wl, W_KN]
-                wks = W[wl, W_KS]
-                cn = damping_coeff(meff, wkn, W[wl, W_GN], W[wl, W_BN])
-                ct = damping_coeff(meff, wks, W[wl, W_GT], W[wl, W_BS])
-                cfx, cfy, cross, hx, hy = linear_contact(
-                    nx, ny, ov, vx[iu] - W[wl, W_VX], vy[iu] - W[wl, W_VY], w[iu], 0.0, ai, 0.0,
-                    whx[k], why[k], wkn, wks, W[wl, W_MU], cn, ct, dt, model, no_tension)
-                whx[k] = hx
-                why[k] = hy
-                wfx[k] = cfx
-                wfy[k] = cfy
-                wtouch[k] = 1
-                fx += cfx
-                fy += cfy
-                t -= ai * cross
-                if ov / ri > ovr:
-                    ovr = ov / ri
-            if has_bonds:
-                fx += bfx[iu]
-                fy += bfy[iu]
-                t += btq[iu]
-            pfx[iu] = fx
-            pfy[iu] = fy
-            ptq[iu] = t
-            if body[iu] >= 0:
-                continue  # clump pebble: moved by clump_pass
-            if fixed[iu] == 0:
-                m = pm[iu]
-                fx += m * gx
-                fy += m * gy
-                if alpha > 0.0:
-                    fx -= alpha * abs(fx) * _sgn(vx[iu])
-                    fy -= alpha * abs(fy) * _sgn(vy[iu])
-                    t -= alpha * abs(t) * _sgn(w[iu])
-                vx[iu] += fx * inv_m[iu] * dt
-                vy[iu] += fy * inv_m[iu] * dt
-                w[iu] += t * inv_I[iu] * dt
-            x[iu] += vx[iu] * dt
-            y[iu] += vy[iu] * dt
-            th[iu] += w[iu] * dt
-            ddx = x[iu] - x0[iu]
-            ddy = y[iu] - y0[iu]
-            d2 = ddx * ddx + ddy * ddy
-            if d2 > dmax:
-                dmax = d2
-            ke += 0.5 * (pm[iu] * (vx[iu] * vx[iu] + vy[iu] * vy[iu]) + pI[iu] * w[iu] * w[iu])
+    dmax = 0.0
+    ke = 0.0
+    ovr = 0.0
+    for ii in range(lo, hi):
+        i = ii  # signed, for i + 1
+        iu = np.uint64(ii)  # unsigned index: no wrap-around code
+        fx = pfx[iu]  # own-row sums from the pair pass
+        fy = pfy[iu]
+        t = ptq[iu]
+        for q in range(tptr[iu], tptr[i + 1]):
+            k = np.uint64(tidx[np.uint64(q)])  # unsigned: no wrap-around code
+            fx -= fcx[k]
+            fy -= fcy[k]
+            t += tqj[k]
+        for k in range(wptr[iu], wptr[i + 1]):
+            wl = np.uint64(ww[k])
+            cx, cy = segment_closest(x[iu], y[iu], W[wl, W_P0X], W[wl, W_P0Y],
+                                     W[wl, W_P1X], W[wl, W_P1Y])
+            dx = x[iu] - cx
+            dy = y[iu] - cy
+            d2 = dx * dx + dy * dy
+            ri = r[iu]
+            if d2 >= ri * ri:
+                whx[k] = 0.0
+                why[k] = 0.0
+                wfx[k] = 0.0
+                wfy[k] = 0.0
+                wtouch[k] = 0
+                continue
+            d = math.sqrt(d2)
+            nx = dx / d
+            ny = dy / d
+            ov = ri - d
+            ai = ri if lammps else ri - 0.5 * ov
+            meff = pm[iu]
+            wkn = W[wl, W_KN]
+            wks = W[wl, W_KS]
+            cn = damping_coeff(meff, wkn, W[wl, W_GN], W[wl, W_BN])
+            ct = damping_coeff(meff, wks, W[wl, W_GT], W[wl, W_BS])
+            cfx, cfy, cross, hx, hy = linear_contact(
+                nx, ny, ov, vx[iu] - W[wl, W_VX], vy[iu] - W[wl, W_VY], w[iu], 0.0, ai, 0.0,
+                whx[k], why[k], wkn, wks, W[wl, W_MU], cn, ct, dt, model, no_tension)
+            whx[k] = hx
+            why[k] = hy
+            wfx[k] = cfx
+            wfy[k] = cfy
+            wtouch[k] = 1
+            fx += cfx
+            fy += cfy
+            t -= ai * cross
+            if ov / ri > ovr:
+                ovr = ov / ri
+        if has_bonds:
+            fx += bfx[iu]
+            fy += bfy[iu]
+            t += btq[iu]
+        pfx[iu] = fx
+        pfy[iu] = fy
+        ptq[iu] = t
+        if body[iu] >= 0:
+            continue  # clump pebble: moved by clump_pass
+        if fixed[iu] == 0:
+            m = pm[iu]
+            fx += m * gx
+            fy += m * gy
+            if alpha > 0.0:
+                fx -= alpha * abs(fx) * _sgn(vx[iu])
+                fy -= alpha * abs(fy) * _sgn(vy[iu])
+                t -= alpha * abs(t) * _sgn(w[iu])
+            vx[iu] += fx * inv_m[iu] * dt
+            vy[iu] += fy * inv_m[iu] * dt
+            w[iu] += t * inv_I[iu] * dt
+        x[iu] += vx[iu] * dt
+        y[iu] += vy[iu] * dt
+        th[iu] += w[iu] * dt
+        ddx = x[iu] - x0[iu]
+        ddy = y[iu] - y0[iu]
+        d2 = ddx * ddx + ddy * ddy
+        if d2 > dmax:
+            dmax = d2
+        ke += 0.5 * (pm[iu] * (vx[iu] * vx[iu] + vy[iu] * vy[iu]) + pI[iu] * w[iu] * w[iu])
+    return dmax, ke, ovr
+
+
+# The two drivers below evaluate the same blocks with the same kernels (``pair_rows``,
+# ``particle_rows``), so the serial and the parallel path give bit-identical results.
+# NB: numba 0.68 pitfall -- writes through a namedtuple attribute inside prange are
+# lost; the kernels are separate functions that bind the arrays to locals.
+@njit(cache=True, parallel=_prange_only(), error_model="numpy")
+def pair_pass(P, C, prm, model, no_tension, bstart, blk_ov):
+    """Parallel pair pass: one ``pair_rows`` call per block (prange)."""
+    for b in prange(bstart.shape[0] - 1):
+        blk_ov[b] = pair_rows(P, C, prm, model, no_tension, bstart[b], bstart[b + 1])
+
+
+@njit(cache=True, parallel=_prange_only(), error_model="numpy")
+def particle_pass(P, C, WC, W, prm, model, no_tension, bstart, has_bonds,
+                  blk_disp2, blk_ke, blk_ov):
+    """Parallel particle pass: one ``particle_rows`` call per block (prange)."""
+    for b in prange(bstart.shape[0] - 1):
+        dmax, ke, ovr = particle_rows(P, C, WC, W, prm, model, no_tension, has_bonds,
+                                      bstart[b], bstart[b + 1])
         blk_disp2[b] = dmax
         blk_ke[b] = ke
         if ovr > blk_ov[b]:
@@ -329,13 +339,37 @@ def particle_pass(P, C, WC, W, prm, model, no_tension, bstart, has_bonds,
 
 
 @njit(cache=True, error_model="numpy")
-def run_steps(P, C, WC, W, WI, B, BI, BJ, CL, CPTR, CIDX, prm, ip, nsteps):
+def serial_forces(P, C, WC, W, B, BI, BJ, prm, model, no_tension, bstart,
+                  blk_disp2, blk_ke, blk_ov):
+    """The 1-thread path of one step's forces and integration, in the calling thread:
+    no parallel region is launched (with numba's workqueue layer each of the two
+    regions per step hands the work to a pool thread and back, a fixed cost per step
+    that a loaded host stretches further).  Same blocks, kernels and order as
+    ``pair_pass`` + bonds + ``particle_pass``."""
+    nblk = bstart.shape[0] - 1
+    for b in range(nblk):
+        blk_ov[b] = pair_rows(P, C, prm, model, no_tension, bstart[b], bstart[b + 1])
+    if B is not None:
+        bond_forces(P, B, BI, BJ, prm[P_DT])
+    for b in range(nblk):
+        dmax, ke, ovr = particle_rows(P, C, WC, W, prm, model, no_tension, B is not None,
+                                      bstart[b], bstart[b + 1])
+        blk_disp2[b] = dmax
+        blk_ke[b] = ke
+        if ovr > blk_ov[b]:
+            blk_ov[b] = ovr
+
+
+@njit(cache=True, error_model="numpy")
+def run_steps(P, C, WC, W, WI, B, BI, BJ, CL, CPTR, CIDX, prm, ip, nsteps, par):
     """Advance ``nsteps`` steps.  Returns the number of steps done; ``ip[I_STATUS]``
     tells why it stopped early (capacity needed or blow-up).
 
     ``B`` (bonds) and ``CL`` (clumps) are ``None`` when the model has none: numba then
     prunes those branches before typing, so a model without bonds or clumps never
-    compiles their kernels (first-call compile time)."""
+    compiles their kernels (first-call compile time).  ``par`` likewise: ``None``
+    runs the serial driver (1 thread), ``True`` the prange passes; only the variant
+    used is compiled.  Both give bit-identical results."""
     nblk = ip[I_NBLK]
     model = ip[I_MODEL]
     no_tension = ip[I_NOTENSION] != 0
@@ -361,11 +395,15 @@ def run_steps(P, C, WC, W, WI, B, BI, BJ, CL, CPTR, CIDX, prm, ip, nsteps):
                 ip[I_STATUS] = st
                 return s
             balance_blocks(C.ptr, C.tptr, WC.ptr, bstart)
-        pair_pass(P, C, prm, model, no_tension, bstart, blk_ov)
-        if B is not None:
-            bond_forces(P, B, BI, BJ, dt)
-        particle_pass(P, C, WC, W, prm, model, no_tension, bstart, has_bonds,
-                      blk_disp2, blk_ke, blk_ov)
+        if par is None:
+            serial_forces(P, C, WC, W, B, BI, BJ, prm, model, no_tension, bstart,
+                          blk_disp2, blk_ke, blk_ov)
+        else:
+            pair_pass(P, C, prm, model, no_tension, bstart, blk_ov)
+            if B is not None:
+                bond_forces(P, B, BI, BJ, dt)
+            particle_pass(P, C, WC, W, prm, model, no_tension, bstart, has_bonds,
+                          blk_disp2, blk_ke, blk_ov)
         ke = 0.0
         dmax2 = 0.0
         ovmax = 0.0

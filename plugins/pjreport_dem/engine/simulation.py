@@ -542,15 +542,18 @@ class Simulation:
             numba.set_num_threads(old)
 
     def _run(self, n_steps, chunk, progress):
+        import numba
         done = 0
         chunk = chunk or n_steps
+        # 1 thread: the serial driver (no parallel region per step); else the prange passes
+        par = None if numba.get_num_threads() == 1 else True
         while done < n_steps:
             todo = min(chunk, n_steps - done)
             # None: no bonds / clumps -> their kernels are not compiled (see run_steps)
             k = run_steps(self.P, self.C, self.WC, self.W, self.WI,
                           self.B if self.B.shape[0] else None, self.BI, self.BJ,
                           self.CL if self.CL.shape[0] else None, self.CPTR, self.CIDX,
-                          self.prm, self.ip, todo)
+                          self.prm, self.ip, todo, par)
             done += k
             st = self.ip[S.I_STATUS]
             if st == S.ST_NEED_PAIRS:
