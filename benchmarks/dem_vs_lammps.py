@@ -316,16 +316,7 @@ def benchmark(args) -> dict:
     if comp:
         err.print(f"first-call compile time (empty cache): {comp['first_call_compile_s']:.1f} s wall, "
               f"{comp['first_call_compile_cpu_s']:.1f} s CPU; from cache {comp['cached_first_call_s']:.2f} s")
-    bed = work / f"bed_{n}.npz"
-    meta = work / f"bed_{n}.json"
-    if bed.exists() and meta.exists() and not args.resettle:
-        width = json.loads(meta.read_text())["width"]
-        sim = Simulation.load(bed)
-    else:
-        s1 = args.settle_steps
-        sim, width = settle(n, steps1=s1, steps2=s1)
-        sim.save(bed)
-        meta.write_text(json.dumps({"width": width}))
+    sim, width = settled_bed(work, n, args)
     zb = sim.coordination_numbers()
     err.print(f"settled bed: N={sim.n_particles}, mean coordination {zb.mean():.2f}, KE {sim.kinetic_energy:.3g} J/m")
     start = start_state(sim)
@@ -380,36 +371,50 @@ def benchmark(args) -> dict:
     return res
 
 
+def settled_bed(work: Path, n: int, args, ncol: int | None = None) -> tuple[Simulation, float]:
+    """The bed of ``n`` discs settled by :func:`settle` (``ncol`` lattice columns),
+    kept in ``work`` and reused unless ``--resettle``."""
+    tag = f"bed_{n}" if ncol is None else f"bed_{n}_ncol{ncol}"
+    bed = work / f"{tag}.npz"
+    meta = work / f"{tag}.json"
+    if bed.exists() and meta.exists() and not args.resettle:
+        return Simulation.load(bed), json.loads(meta.read_text())["width"]
+    sim, width = settle(n, steps1=args.settle_steps, steps2=args.settle_steps, ncol=ncol)
+    sim.save(bed)
+    meta.write_text(json.dumps({"width": width}))
+    return sim, width
+
+
 def scaling(args) -> dict:
     """Time per particle-step vs N.  The settled 20,000-disc benchmark bed (settled
-    here if absent) is cut (a quarter: 5,000 discs) or tiled side by side (1, 4, 10
-    copies: 20k, 80k, 200k discs); the seams are healed by 2,000 damped steps, then
-    the undamped bed (gravity on, same physics as the LAMMPS comparison) is timed."""
+    here if absent) is tiled side by side (1, 4, 10 copies: 20k, 80k, 200k discs); a
+    fraction (a quarter: 5,000 discs) is a bed of the same height and that fraction of
+    the width, settled on its own by the same protocol.  (It used to be cut out of the
+    20k bed: the cut face then had nothing to lean on and slumped towards the new
+    wall throughout the timed window -- 20x the kinetic energy per disc of the other
+    beds, lower coordination, 3x the list rebuilds: a different, agitated system.)
+    The seams are healed by 2,000 damped steps, then the undamped bed (gravity on,
+    same physics as the LAMMPS comparison) is timed."""
     work = Path(args.workdir or tempfile.mkdtemp(prefix="dem_scal_"))
     work.mkdir(parents=True, exist_ok=True)
     n0 = 5000 if args.quick else 20000
-    bed = work / f"bed_{n0}.npz"
-    meta = work / f"bed_{n0}.json"
-    if bed.exists() and meta.exists() and not args.resettle:
-        tile = Simulation.load(bed)
-        width = json.loads(meta.read_text())["width"]
-    else:
-        tile, width = settle(n0, steps1=args.settle_steps, steps2=args.settle_steps)
-        tile.save(bed)
-        meta.write_text(json.dumps({"width": width}))
+    ncol0 = int(math.sqrt(2 * n0))  # lattice() default
+    tile, width = settled_bed(work, n0, args)
     P = tile.P
     out = {"base_bed_particles": n0, "rows": []}
     for k in args.tiles:
         sim = new_sim(0.0, G)
         if k < 1:
-            keep = P.x + P.r < k * width
-            sim.add_discs(P.x[keep], P.y[keep], P.r[keep], RHO)
-            add_box(sim, k * width)
+            part, pwidth = settled_bed(work, int(round(k * n0)), args, ncol=int(round(k * ncol0)))
+            sim.add_discs(part.P.x, part.P.y, part.P.r, RHO)
+            add_box(sim, pwidth)
+            bed_kind = f"settled on its own ({int(round(k * ncol0))} of {ncol0} columns)"
         else:
             k = int(k)
             xs = np.concatenate([P.x + q * width for q in range(k)])
             sim.add_discs(xs, np.tile(P.y, k), np.tile(P.r, k), RHO)
             add_box(sim, k * width)
+            bed_kind = f"{n0}-disc bed tiled x{k}"
         sim.prm[S.P_ALPHA] = 0.7
         sim.run(args.heal_steps, threads=args.threads)          # heal cuts and seams
         start_state(sim)
@@ -428,7 +433,7 @@ def scaling(args) -> dict:
             el = time.perf_counter() - t0
             cpu = time.process_time() - c0
         z = sim.coordination_numbers()
-        row = {"particles": sim.n_particles, "steps": steps, "time_s": el, "cpu_s": cpu,
+        row = {"particles": sim.n_particles, "bed": bed_kind, "steps": steps, "time_s": el, "cpu_s": cpu,
                "ns_per_particle_step": el / (sim.n_particles * steps) * 1e9,
                "cpu_ns_per_particle_step": cpu / (sim.n_particles * steps) * 1e9,
                "particle_steps_per_s": sim.n_particles * steps / el,
