@@ -270,7 +270,7 @@ if {full}:  # a clump and a bond: their kernels compile only for models that hav
     sim.add_parallel_bond(0, 1, kn=1e10, ks=1e10, tensile_strength=1e15, cohesion=1e15)
 t1 = time.perf_counter()
 c1 = time.process_time()
-sim.run(10)
+sim.run(10, threads={threads})  # 1: the serial driver; 2: the prange passes
 t2 = time.perf_counter()
 print(t1 - t0, t2 - t1, time.process_time() - c1)
 """
@@ -278,10 +278,13 @@ print(t1 - t0, t2 - t1, time.process_time() - c1)
 
 def compile_time() -> dict:
     """First-call compile time with an empty numba cache (subprocess), and the
-    load-from-cache time of a second process."""
-    def first_call(full: bool, cache_dir: str) -> list[float]:
+    load-from-cache time of a second process.  1 thread (the default for a tiny model:
+    the serial driver), with clumps + bonds, and 2 threads (the prange passes): each
+    configuration compiles only its own variant."""
+    def first_call(full: bool, cache_dir: str, threads: int = 1) -> list[float]:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
-        code = COMPILE_SNIPPET.format(src=str(ROOT / "src"), plugins=str(ROOT / "plugins"), full=full)
+        code = COMPILE_SNIPPET.format(src=str(ROOT / "src"), plugins=str(ROOT / "plugins"), full=full,
+                                      threads=threads)
         with err.status("measuring numba first-call compile time ..."):
             p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
         if p.returncode != 0:
@@ -292,11 +295,14 @@ def compile_time() -> dict:
         out = [first_call(False, d), first_call(False, d)]     # empty cache, then from it
     with tempfile.TemporaryDirectory() as d:
         out.append(first_call(True, d))                        # empty cache, clumps + bonds
+    with tempfile.TemporaryDirectory() as d:
+        out.append(first_call(False, d, threads=2))            # empty cache, the prange variant
     # wall time and CPU time (the latter is robust to a shared, overloaded machine)
     return {"first_call_compile_s": out[0][1], "first_call_compile_cpu_s": out[0][2],
             "import_s": out[0][0], "cached_first_call_s": out[1][1],
             "first_call_compile_with_clumps_bonds_s": out[2][1],
             "first_call_compile_with_clumps_bonds_cpu_s": out[2][2],
+            "first_call_compile_2threads_s": out[3][1], "first_call_compile_2threads_cpu_s": out[3][2],
             "loadavg_1min": os.getloadavg()[0]}
 
 
