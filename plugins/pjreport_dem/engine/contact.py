@@ -49,7 +49,7 @@ def damping_coeff(meff, k, gamma, beta):
     return c
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def linear_contact(nx, ny, ov, vrx, vry, wi, wj, ai, aj, hx, hy,
                    kn, ks, mu, cn, ct, dt, model, no_tension):
     """Force of the linear contact law (see module docstring for equations and signs).
