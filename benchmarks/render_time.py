@@ -1,10 +1,10 @@
 """Report render time (HTML + PDF after the results exist) against the 5 s budget of issue 5.
 
 Each repetition is a fresh Python process that does what ``pjreport build`` does: the PDF
-worker (WeasyPrint start-up, :mod:`pjreport.pdf_worker`) is started, the project is
-loaded and computed (not timed), then ``pjreport.report.render`` makes the HTML and the
-PDF (timed: from the moment the results exist to the PDF bytes, forked figure child
-included). Also timed: the whole ``pjreport build`` command (``build_s``, Python
+worker and the figure worker (WeasyPrint and matplotlib start-up, :mod:`pjreport.pdf_worker`,
+:mod:`pjreport.figure_worker`) are started, the project is loaded and computed (not
+timed), then ``pjreport.report.render`` makes the HTML and the PDF (timed: from the
+moment the results exist to the PDF bytes, the figures included). Also timed: the whole ``pjreport build`` command (``build_s``, Python
 start-up and writing included), so that time moved out of the render window would show
 up there. Peer measured in the same run: the same process laying out a one-line page
 with WeasyPrint (import and font set-up), the floor of any PDF. Prints times and ratios;
@@ -28,28 +28,29 @@ ROOT = Path(__file__).resolve().parents[1]
 BUDGET_S = 5.0
 
 CHILD = r"""
-import json, sys, time
+import io, json, sys, time
 from pathlib import Path
 from pjreport.build import compute
+from pjreport.figure_worker import FigureWorker
 from pjreport.pdf_worker import PdfWorker
 from pjreport.plugins import load_registry
+from pjreport.report import render  # imported before the compute, as in pjreport build
 registry = load_registry()
-worker = PdfWorker() if sys.argv[2] == "report" else None
+worker, drawer = (PdfWorker(), FigureWorker()) if sys.argv[2] == "report" else (None, None)
 loaded, outcome, results = compute(Path(sys.argv[1]), registry, use_cache=False)
 t0 = time.perf_counter()
 if sys.argv[2] == "peer":
     import weasyprint
     pages = len(weasyprint.HTML(string="<p>pjreport</p>").render().pages)
-    nbytes = 0
+    s, nbytes = time.perf_counter() - t0, 0
 else:
-    from pjreport.report import render
-    html, pdf = render(loaded, registry, outcome, results, want_pdf=True, pdf_worker=worker)
-    nbytes = len(pdf)
+    html, pdf = render(loaded, registry, outcome, results, want_pdf=True, pdf_worker=worker, figure_worker=drawer)
+    s, nbytes = time.perf_counter() - t0, len(pdf)
     from pypdf import PdfReader
-    import io
     pages = len(PdfReader(io.BytesIO(pdf)).pages)
     worker.close()
-print(json.dumps({"s": time.perf_counter() - t0, "pages": pages, "pdf_bytes": nbytes}))
+    drawer.close()
+print(json.dumps({"s": s, "pages": pages, "pdf_bytes": nbytes}))
 """
 
 
