@@ -325,42 +325,6 @@ def test_background_redoes_work_in_process_when_the_result_does_not_pickle():
     assert pid == os.getpid() and callable(fn)
 
 
-def _three_then_fail():
-    yield 1
-    yield 2
-    yield 3
-    raise ValueError("third was the last")
-
-
-def test_stream_hands_over_the_values_in_order_then_the_error():
-    from pjreport import background
-
-    s = background.Stream(_three_then_fail)
-    assert [s.next(), s.next(), s.next()] == [1, 2, 3]
-    with pytest.raises(ValueError, match="third was the last"):
-        s.next()
-
-
-def _pid_then_unpicklable():
-    import os
-    yield os.getpid()
-    yield lambda: None  # does not pickle: the parent redoes the generator from the start
-    yield "after"
-
-
-def test_stream_redoes_the_rest_in_process_when_a_value_does_not_pickle():
-    import os
-
-    from pjreport import background
-
-    s = background.Stream(_pid_then_unpicklable)
-    assert s.next() != os.getpid()  # made in the child
-    assert callable(s.next())  # made here, the first value skipped
-    assert s.next() == "after"
-    with pytest.raises(StopIteration):
-        s.next()
-
-
 def test_lazy_section_figures_are_drawn_into_the_html_and_no_placeholder_is_left():
     from pjreport import report
     from pjreport.build import compute

@@ -347,19 +347,13 @@ def fill_figures(page: str, drawn: dict[str, Any]) -> str:
 
 
 # ------------------------------------------------------------------------ plugin sections, provenance
-def eager_figure(draw: Callable[..., Any], *args: Any) -> Markup:
-    """``ctx["figure"]`` drawing at once (no placeholder)."""
-    return Markup(draw(*args))
-
-
-def plugin_sections(loaded, registry, outcome, results: dict, lazy: LazyFigures | None = None) -> list[dict[str, Any]]:
-    """The fragments of the report-section plugins; their ``ctx["figure"]`` draws at once,
-    or leaves a placeholder in ``lazy``."""
+def plugin_sections(loaded, registry, outcome, results: dict, lazy: LazyFigures) -> list[dict[str, Any]]:
+    """The fragments of the report-section plugins; their ``ctx["figure"]`` leaves a
+    placeholder and a job in ``lazy``."""
     out = []
     for sid, section in sorted(registry.models["report_section"].items(), key=lambda kv: (kv[1].order, kv[0])):
-        figure = lazy.named(f"sec-{sid}") if lazy is not None else eager_figure
         fragment = section.render({"loaded": loaded, "outcome": outcome, "results": results, "registry": registry,
-                                   "figure": figure})
+                                   "figure": lazy.named(f"sec-{sid}")})
         if fragment:
             out.append({"id": sid, "title": section.title, "html": fragment,
                         "provisional": bool(getattr(section, "provisional", False))})
