@@ -56,3 +56,17 @@ def _run(send, fn, args) -> None:
         send.send((None, None))  # the parent redoes the work in process
     finally:
         send.close()
+
+
+def stop_worker(child, jobs, *others) -> None:
+    """End a worker process that serves jobs from the pipe ``jobs``: send the stop marker
+    (None), close the pipes, wait briefly, then kill it if it is still there."""
+    try:
+        jobs.send(None)
+    except OSError:
+        pass
+    for conn in (jobs, *others):
+        conn.close()
+    child.join(timeout=5)
+    if child.is_alive():
+        child.kill()

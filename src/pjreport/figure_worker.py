@@ -17,6 +17,8 @@ from typing import Any, Callable
 
 from markupsafe import Markup
 
+from pjreport.background import stop_worker
+
 TIMEOUT_S = 120.0  # a worker silent this long while a figure is awaited is given up
 
 
@@ -84,15 +86,7 @@ class FigureWorker:
 
     def close(self) -> None:
         if self.child is not None:
-            try:
-                self.jobs_out.send(None)
-            except OSError:
-                pass
-            self.jobs_out.close()
-            self.results_in.close()
-            self.child.join(timeout=5)
-            if self.child.is_alive():
-                self.child.kill()
+            stop_worker(self.child, self.jobs_out, self.results_in)
             self.child = None
 
 

@@ -14,6 +14,8 @@ import multiprocessing as mp
 from pathlib import Path
 from typing import Any, Callable
 
+from pjreport.background import stop_worker
+
 TIMEOUT_S = 600.0  # a worker silent this long is replaced by in-process layout
 
 
@@ -38,14 +40,7 @@ class PdfWorker:
 
     def close(self) -> None:
         if self.child is not None:
-            try:
-                self.conn.send(None)
-            except OSError:
-                pass
-            self.conn.close()
-            self.child.join(timeout=5)
-            if self.child.is_alive():
-                self.child.kill()
+            stop_worker(self.child, self.conn)
             self.child = None
 
     def render_pdf(self, html_text: str, base_dir: Path, allowed: list[Path],

@@ -21,7 +21,7 @@ from markupsafe import Markup
 from pjreport import __version__
 from pjreport import figures
 from pjreport.echo import input_rows
-from pjreport.render import num, pdf_timestamp, render_html, render_pdf, templates_dir
+from pjreport.render import FIGURE_URL, num, pdf_timestamp, render_html, render_pdf, templates_dir
 
 # Codes and standards pjreport knows by number; one is listed when a model, check or
 # trace cites it.
@@ -304,13 +304,15 @@ def tornado_job(sens: dict[str, Any], results: dict) -> tuple[Callable[..., Any]
     return figures.tornado_figure, (best, results["envelopes"]["best"]["max_force_kN"], "best estimate")
 
 
+_HOLE_MARKUP = '<img class="svg" alt="figure" src="{url}{name}">'  # a figure placeholder
+
+
 def _hole(name: str) -> Markup:
-    from pjreport.render import FIGURE_URL
-
-    return Markup(f'<img class="svg" alt="figure" src="{FIGURE_URL}{name}">')
+    return Markup(_HOLE_MARKUP.format(url=FIGURE_URL, name=name))
 
 
-_HOLE = re.compile(r'<img class="svg" alt="figure" src="pjreport-figure:([^"]+)">')
+_HOLE_BEFORE, _HOLE_AFTER = _HOLE_MARKUP.format(url=FIGURE_URL, name="\0").split("\0")
+_HOLE = re.compile(re.escape(_HOLE_BEFORE) + r'([^"]+)' + re.escape(_HOLE_AFTER))
 
 
 class LazyFigures:
