@@ -3,7 +3,7 @@
     PYTHONPATH=src:plugins python benchmarks/calibration_run.py projects/shenyang-sand-calibration.toml \
         [--json OUT.json] [--workdir DIR] [--workers N] [--quiet]
     PYTHONPATH=src:plugins python benchmarks/calibration_run.py PROJECT.toml --single 200
-        # one biaxial test (paper microparameters) at sigma3 = 200 kPa, to max strain: timing
+        # one biaxial test ([calibration.loading] set of the file) at sigma3 = 200 kPa, to max strain: timing
 
 ``pjreport calibrate`` is the command for users (report + JSON); this script keeps the
 ``--single`` timing run.
