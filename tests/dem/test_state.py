@@ -48,12 +48,13 @@ def arrays(sim):
     return out
 
 
-def test_save_load_continue_is_bit_identical(tmp_path):
-    a = gas()
+def save_load_continue(a, path):
+    """Run ``a`` 600 steps, save, run 700 more; load the file and run the same 700:
+    every array must be bit-identical.  Returns the loaded simulation."""
     a.run(600)
-    a.save(tmp_path / "s.npz")
+    a.save(path)
     a.run(700)
-    b = Simulation.load(tmp_path / "s.npz")
+    b = Simulation.load(path)
     b.run(700)
     assert a.n_rebuilds > 10 and b.step == a.step
     A, B = arrays(a), arrays(b)
@@ -61,6 +62,12 @@ def test_save_load_continue_is_bit_identical(tmp_path):
     for k in A:
         assert A[k].dtype == B[k].dtype and A[k].shape == B[k].shape, k
         assert np.array_equal(A[k].view(np.uint8), B[k].view(np.uint8)), k
+    return b
+
+
+def test_save_load_continue_is_bit_identical(tmp_path):
+    a = gas()
+    save_load_continue(a, tmp_path / "s.npz")
     assert np.count_nonzero(a.C.hx) > 0  # histories were live
 
 

@@ -29,8 +29,9 @@ from .state import (B_ACTIVE, B_BETA, B_COH, B_FN, B_FS, B_KN, B_KS, B_M, B_RB,
 
 
 @njit(cache=True, error_model="numpy")
-def bond_forces(P, B, BI, BJ, dt):
-    """Update all bonds and write their forces into ``P.bfx, P.bfy, P.btq`` (serial)."""
+def bond_forces(P, B, BI, BJ, dt, perl):
+    """Update all bonds and write their forces into ``P.bfx, P.bfy, P.btq`` (serial).
+    ``perl > 0``: periodic in x, the branch ``x_i - x_j`` is the minimum image."""
     nb = B.shape[0]
     for b in range(nb):
         P.bfx[BI[b]] = 0.0
@@ -46,6 +47,8 @@ def bond_forces(P, B, BI, BJ, dt):
         i = BI[b]
         j = BJ[b]
         dx = P.x[i] - P.x[j]
+        if perl > 0.0:
+            dx -= perl * math.floor(dx / perl + 0.5)
         dy = P.y[i] - P.y[j]
         d = math.sqrt(dx * dx + dy * dy)
         nx = dx / d

@@ -37,7 +37,7 @@ from .contact import sgn as _sgn
 from .neighbors import build_lists
 from .state import (I_FAILSTEP, I_MODEL, I_NBLK, I_NOTENSION, I_NPAIR, I_NWC, I_STATUS,
                     I_STEP, I_VALID, P_ALPHA, P_BN, P_BS, P_DT, P_FAILVAL, P_GN, P_GT,
-                    P_GX, P_GY, P_KE, P_KEB, P_KN, P_KS, P_MAXOV, P_MU, P_OVB, P_SKIN,
+                    P_GX, P_GY, P_KE, P_KEB, P_KN, P_KS, P_MAXOV, P_MU, P_OVB, P_PERL, P_SKIN,
                     P_TIME, ST_BLOWUP_KE, ST_BLOWUP_OV, ST_OK, W_BN, W_BS, W_GN, W_GT,
                     W_KN, W_KS, W_MU, W_P0X, W_P0Y, W_P1X, W_P1Y, W_VX, W_VY)
 from .walls import update_walls
@@ -92,6 +92,7 @@ def pair_rows(P, C, prm, model, no_tension, lo, hi):
     gt = prm[P_GT]
     bn = prm[P_BN]
     bs = prm[P_BS]
+    perl = prm[P_PERL]
     x = P.x
     y = P.y
     vx = P.vx
@@ -134,6 +135,8 @@ def pair_rows(P, C, prm, model, no_tension, lo, hi):
             k = np.uint64(kk)
             j = np.uint64(cj[k])
             dx = xi - x[j]
+            if perl > 0.0:  # periodic in x: minimum image (a runtime branch, no variant)
+                dx -= perl * math.floor(dx / perl + 0.5)
             dy = yi - y[j]
             rs = ri + r[j]
             d2 = dx * dx + dy * dy
@@ -350,7 +353,7 @@ def serial_forces(P, C, WC, W, B, BI, BJ, prm, model, no_tension, bstart,
     for b in range(nblk):
         blk_ov[b] = pair_rows(P, C, prm, model, no_tension, bstart[b], bstart[b + 1])
     if B is not None:
-        bond_forces(P, B, BI, BJ, prm[P_DT])
+        bond_forces(P, B, BI, BJ, prm[P_DT], prm[P_PERL])
     for b in range(nblk):
         dmax, ke, ovr = particle_rows(P, C, WC, W, prm, model, no_tension, B is not None,
                                       bstart[b], bstart[b + 1])
@@ -401,7 +404,7 @@ def run_steps(P, C, WC, W, WI, B, BI, BJ, CL, CPTR, CIDX, prm, ip, nsteps, par):
         else:
             pair_pass(P, C, prm, model, no_tension, bstart, blk_ov)
             if B is not None:
-                bond_forces(P, B, BI, BJ, dt)
+                bond_forces(P, B, BI, BJ, dt, prm[P_PERL])
             particle_pass(P, C, WC, W, prm, model, no_tension, bstart, has_bonds,
                           blk_disp2, blk_ke, blk_ov)
         ke = 0.0

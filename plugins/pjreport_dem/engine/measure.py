@@ -27,6 +27,8 @@ For a circle of centre ``x_m`` and radius ``R_m`` (area ``A_m = pi R_m^2``):
   percent for circles of ~10 radii).  Symmetrised; bond forces not included.  The
   legacy PFC2D particle form ``-(1-n)/sum A_p sum_p sum_c (x_c - x_p) (x) f`` is returned
   as ``stress_particle``.
+* **Periodic in x** (``Simulation.set_periodic_x``): each disc, contact point and
+  branch is taken as its image nearest the circle (branch vectors are minimum images).
 * **Strain rate**: least-squares velocity gradient
   ``alpha = (sum v~ (x) x~)(sum x~ (x) x~)^-1`` over the discs inside
   (``v~ = v - mean v``, ``x~ = x - mean x``); strain rate ``(alpha + alpha^T)/2``
@@ -108,12 +110,15 @@ def measure(sim, circle: MeasurementCircle) -> dict:
     """Measure porosity, coordination, stress (compression +) and strain rate."""
     P = sim.P
     xm, ym, R = circle.x, circle.y, circle.radius
-    dist = np.hypot(P.x - xm, P.y - ym)
+    periodic = sim.periodic_x is not None
+    # x of every disc as the image nearest the circle (periodic in x), else as stored
+    px = xm + sim.min_image(P.x - xm) if periodic else P.x
+    dist = np.hypot(px - xm, P.y - ym)
     inside = dist < R
     a_mat = lens_area(P.r, R, dist).sum()
     c = sim.contacts()
-    cin = np.hypot(c["xc"] - xm, c["yc"] - ym) < R
-    d = np.hypot(P.x[c["i"]] - P.x[c["j"]], P.y[c["i"]] - P.y[c["j"]])
+    cin = np.hypot(sim.min_image(c["xc"] - xm), c["yc"] - ym) < R
+    d = np.hypot(c["lx"], c["ly"])
     a_mat -= lens_area(P.r[c["i"]][cin], P.r[c["j"]][cin], d[cin]).sum()
     # overlapping pebbles of one clump (no contacts between them)
     for cl in range(sim.CL.shape[0]):
@@ -125,7 +130,7 @@ def measure(sim, circle: MeasurementCircle) -> dict:
                 if dd < P.r[i] + P.r[j]:
                     ov = P.r[i] + P.r[j] - dd
                     s = (P.r[j] - 0.5 * ov) / dd
-                    xc, yc = P.x[j] + s * (P.x[i] - P.x[j]), P.y[j] + s * (P.y[i] - P.y[j])
+                    xc, yc = px[j] + s * (px[i] - px[j]), P.y[j] + s * (P.y[i] - P.y[j])
                     if np.hypot(xc - xm, yc - ym) < R:
                         a_mat -= float(lens_area(P.r[i], P.r[j], dd))
     porosity = 1.0 - a_mat / circle.area
@@ -142,6 +147,7 @@ def measure(sim, circle: MeasurementCircle) -> dict:
     for side, sign in ((c["i"], 1.0), (c["j"], -1.0)):
         m = inside[side]
         br = xc[m] - np.stack([P.x[side][m], P.y[side][m]], axis=1)
+        br[:, 0] = sim.min_image(br[:, 0])
         s += np.einsum("ki,kj->ij", br, sign * fi[m])
     if len(wc["i"]):
         m = inside[wc["i"]]
@@ -155,13 +161,15 @@ def measure(sim, circle: MeasurementCircle) -> dict:
 
     # clipped-branch Love-Weber (compression positive)
     i, j = c["i"], c["j"]
-    frac = _inside_fraction(P.x[j], P.y[j], P.x[i], P.y[i], xm, ym, R)
-    l = np.stack([P.x[i] - P.x[j], P.y[i] - P.y[j]], axis=1)
+    xi = px[j] + c["lx"] if periodic else P.x[i]  # the image of disc i next to disc j
+    frac = _inside_fraction(px[j], P.y[j], xi, P.y[i], xm, ym, R)
+    l = np.stack([c["lx"], c["ly"]], axis=1)
     stress = np.einsum("k,ki,kj->ij", frac, fi, l)
     if len(wc["i"]):
         wxc = _wall_contact_geometry(sim, wc)
         k = wc["i"]
-        frac = _inside_fraction(wxc[:, 0], wxc[:, 1], P.x[k], P.y[k], xm, ym, R)
+        shift = px[k] - P.x[k]  # the disc's image next to the circle (0 unless periodic)
+        frac = _inside_fraction(wxc[:, 0] + shift, wxc[:, 1], px[k], P.y[k], xm, ym, R)
         l = np.stack([P.x[k], P.y[k]], axis=1) - wxc
         fw = np.stack([wc["fx"], wc["fy"]], axis=1)
         stress = stress + np.einsum("k,ki,kj->ij", frac, fw, l)
@@ -170,7 +178,7 @@ def measure(sim, circle: MeasurementCircle) -> dict:
 
     strain_rate = np.full((2, 2), np.nan)
     if n_in >= 3:
-        X = np.stack([P.x[inside], P.y[inside]], axis=1)
+        X = np.stack([px[inside], P.y[inside]], axis=1)
         V = np.stack([P.vx[inside], P.vy[inside]], axis=1)
         Xt, Vt = X - X.mean(0), V - V.mean(0)
         A = Vt.T @ Xt

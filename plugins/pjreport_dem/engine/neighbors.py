@@ -14,25 +14,34 @@
   spring oriented from the smaller to the larger pid; each new pair scans the 2-6
   entries of its smaller pid (disc-wall: grouped by pid, partner = wall index).
   Contacts absent from the new list are dropped.
+* Periodic in x (``prm[P_PERL] > 0``): positions are never wrapped; the cell column
+  uses the wrapped coordinate, the stencil wraps, every branch vector is the minimum
+  image.  Needs at least 3 cell columns in the period (else ``ST_PERIOD_SMALL``).
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit
 
 from .contact import segment_closest
 from .state import (I_LASTREBUILD, I_NEED, I_NPAIR, I_NREBUILD, I_NWC, I_REORDER_EVERY,
-                    I_SINCE_REORDER, I_STEP, I_VALID, P_SKIN, ST_NEED_PAIRS, ST_NEED_WALLS,
-                    ST_OK, W_P0X, W_P0Y, W_P1X, W_P1Y, W_REFX, W_REFY)
+                    I_SINCE_REORDER, I_STEP, I_VALID, P_PERL, P_PERX0, P_SKIN, ST_NEED_PAIRS,
+                    ST_NEED_WALLS, ST_OK, ST_PERIOD_SMALL, W_P0X, W_P0Y, W_P1X, W_P1Y, W_REFX, W_REFY)
 
 
 @njit(cache=True, error_model="numpy")
-def cell_sort(x, y, r, skin):
-    """Counting sort of particles into a square grid.
+def cell_sort(x, y, r, skin, px0, perl):
+    """Counting sort of particles into a grid of cells at least ``2 r_max + skin`` wide.
 
     Returns ``(cell, start, order, ncx, ncy)``: cell id per particle, exclusive prefix
     sum of cell counts (``start[c]:start[c+1]`` are the slots of cell ``c``) and the
-    particle index in each slot.
+    particle index in each slot.  Periodic in x (``perl > 0``): the column of a
+    particle is that of its wrapped coordinate ``px0 + (x - px0) mod perl``, with
+    ``ncx = floor(perl / cs)`` columns of width ``perl / ncx >= cs``; ``ncx = -1`` is
+    returned when fewer than 3 columns fit (the wrapped half stencil would then visit
+    a cell pair twice).
     """
     n = x.shape[0]
     # explicit loops instead of ndarray.min/max: fewer overloads to compile
@@ -49,19 +58,36 @@ def cell_sort(x, y, r, skin):
         ymax = max(ymax, y[i])
         rmax = max(rmax, r[i])
     cs = 2.0 * rmax + skin
-    ncx = int((xmax - xmin) / cs) + 1
-    ncy = int((ymax - ymin) / cs) + 1
-    while ncx * ncy > 4 * n + 64:  # a far-away particle must not blow up the grid
-        cs *= 1.5
+    cell = np.empty(n, np.int64)
+    if perl > 0.0:
+        ncx = int(perl / cs)
+        if ncx < 3:
+            return cell, np.zeros(1, np.int64), np.empty(n, np.int64), -1, 0
+        csy = cs
+        ncy = int((ymax - ymin) / csy) + 1
+        while ncx * ncy > 4 * n + 64:  # a far-away particle must not blow up the grid
+            csy *= 1.5
+            ncx = max(3, int(perl / csy))
+            ncy = int((ymax - ymin) / csy) + 1
+        invx = ncx / perl
+        invy = 1.0 / csy
+        xmin = px0
+    else:
         ncx = int((xmax - xmin) / cs) + 1
         ncy = int((ymax - ymin) / cs) + 1
-    inv = 1.0 / cs
-    cell = np.empty(n, np.int64)
+        while ncx * ncy > 4 * n + 64:  # a far-away particle must not blow up the grid
+            cs *= 1.5
+            ncx = int((xmax - xmin) / cs) + 1
+            ncy = int((ymax - ymin) / cs) + 1
+        invx = invy = 1.0 / cs
     nc = ncx * ncy
     start = np.zeros(nc + 1, np.int64)
     for i in range(n):
-        cx = min(int((x[i] - xmin) * inv), ncx - 1)
-        cy = min(int((y[i] - ymin) * inv), ncy - 1)
+        xi = x[i] - xmin
+        if perl > 0.0:
+            xi -= perl * math.floor(xi / perl)
+        cx = min(int(xi * invx), ncx - 1)
+        cy = min(int((y[i] - ymin) * invy), ncy - 1)
         c = cy * ncx + cx
         cell[i] = c
         start[c + 1] += 1
@@ -77,11 +103,13 @@ def cell_sort(x, y, r, skin):
 
 
 @njit(cache=True, error_model="numpy")
-def _pairs(x, y, r, body, skin, cell, start, order, slot, ncx, ncy, fill, counts, ptr, cj):
+def _pairs(x, y, r, body, skin, cell, start, order, slot, ncx, ncy, fill, counts, ptr, cj, perl):
     """Half-stencil pair search: count pairs per row (``fill`` False) or write them.
     A pair is kept when ``d < R_i + R_j + skin`` and the discs are not pebbles of one
     clump; row ``i`` lists its partners cell by cell (own cell with a later slot,
-    then the 4 forward cells), slot by slot.
+    then the 4 forward cells), slot by slot.  Periodic in x (``perl > 0``): the
+    stencil wraps around the ``ncx >= 3`` columns (so no cell pair is visited twice)
+    and ``dx`` is the minimum image ``dx - perl round(dx / perl)``.
 
     Serial on purpose: builds are rare (skin criterion) and a parallel version costs
     several seconds of first-call compile time.  Unsigned indices and particle ``i``'s
@@ -113,6 +141,11 @@ def _pairs(x, y, r, body, skin, cell, start, order, slot, ncx, ncy, fill, counts
                 ox, oy = 1, 1
             ux = cx + ox
             uy = cy + oy
+            if perl > 0.0:
+                if ux < 0:
+                    ux += ncx
+                elif ux >= ncx:
+                    ux -= ncx
             if ux < 0 or ux >= ncx or uy >= ncy:
                 continue
             cc = np.uint64(uy * ncx + ux)
@@ -124,6 +157,8 @@ def _pairs(x, y, r, body, skin, cell, start, order, slot, ncx, ncy, fill, counts
                 if bi >= 0 and bi == body[j]:
                     continue  # pebbles of one clump
                 dx = xi - x[j]
+                if perl > 0.0:
+                    dx -= perl * math.floor(dx / perl + 0.5)
                 dy = yi - y[j]
                 rc = ri + r[j] + skin
                 if dx * dx + dy * dy < rc * rc:
@@ -307,14 +342,17 @@ def build_lists(P, C, WC, W, BI, BJ, CPTR, CIDX, prm, ip):
     n = P.x.shape[0]
     nw = W.shape[0]
     skin = prm[P_SKIN]
-    cell, start, order, ncx, ncy = cell_sort(P.x, P.y, P.r, skin)
+    perl = prm[P_PERL]
+    cell, start, order, ncx, ncy = cell_sort(P.x, P.y, P.r, skin, prm[P_PERX0], perl)
+    if ncx < 0:
+        return ST_PERIOD_SMALL
     slot = np.empty(n, np.int64)
     for q in range(n):
         slot[order[q]] = q
     counts = np.empty(n, np.int64)
     dummy = np.zeros(1, np.int32)
     _pairs(P.x, P.y, P.r, P.body, skin, cell, start, order, slot, ncx, ncy, False, counts,
-           np.zeros(n, np.int64), dummy)
+           np.zeros(n, np.int64), dummy, perl)
     npair = 0
     for i in range(n):
         npair += counts[i]
@@ -367,7 +405,8 @@ def build_lists(P, C, WC, W, BI, BJ, CPTR, CIDX, prm, ip):
     ptr[0] = 0
     for i in range(n):
         ptr[i + 1] = ptr[i] + counts[i]
-    _pairs(P.x, P.y, P.r, P.body, skin, cell, start, order, slot, ncx, ncy, True, counts, ptr, C.cj)
+    _pairs(P.x, P.y, P.r, P.body, skin, cell, start, order, slot, ncx, ncy, True, counts, ptr, C.cj,
+           perl)
     # transpose CSR: contacts in which particle i is the partner j (serial: deterministic)
     tptr = C.tptr
     tptr[:] = 0

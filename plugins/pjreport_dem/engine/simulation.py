@@ -114,6 +114,46 @@ class Simulation:
     def set_dt(self, dt: float) -> None:
         self.prm[S.P_DT] = dt
 
+    @property
+    def periodic_x(self) -> tuple[float, float] | None:
+        """``(x0, L)`` when the model is periodic in x, else ``None``."""
+        L = float(self.prm[S.P_PERL])
+        return (float(self.prm[S.P_PERX0]), L) if L > 0.0 else None
+
+    def set_periodic_x(self, x0: float, length: float | None) -> None:
+        """Make the model periodic in x with period ``[x0, x0 + length)`` (``length``
+        None or 0: not periodic).
+
+        Positions are never wrapped (a disc that crosses ``x0 + L`` keeps its x); every
+        disc-disc branch vector (contacts, bonds, measurements) is the minimum image
+        ``dx - L round(dx / L)``, the cell grid uses the wrapped x.  Walls are not
+        periodic: a wall meant to span the period must overhang it a little (discs
+        drift past the seam).  Needs ``L >= 3 (2 r_max + skin)`` (3 cell columns), also
+        after a radius growth (else :class:`DEMInputError` at the next list build)."""
+        L = 0.0 if length is None else float(length)
+        if not (math.isfinite(L) and L >= 0.0 and math.isfinite(float(x0))):
+            raise DEMInputError("set_periodic_x: need a finite x0 and length >= 0")
+        if L > 0.0 and self.n_particles:
+            skin = self.prm[S.P_SKIN] or 0.2 * float(self.P.r.min())
+            self._check_period(L, skin)
+        self.prm[S.P_PERX0] = float(x0)
+        self.prm[S.P_PERL] = L
+        self.ip[S.I_VALID] = 0
+
+    def _check_period(self, L: float, skin: float) -> None:
+        cs = 2.0 * float(self.P.r.max()) + skin
+        if L < 3.0 * cs:
+            raise DEMInputError(
+                f"periodic length {L:.4g} m is shorter than 3 cells of 2 r_max + skin = {cs:.4g} m "
+                f"(the minimum image and the wrapped cell stencil need >= {3 * cs:.4g} m)")
+
+    def min_image(self, dx):
+        """``dx`` (x components of branch vectors) as the minimum image when periodic."""
+        L = self.prm[S.P_PERL]
+        if L > 0.0:
+            return dx - L * np.floor(dx / L + 0.5)
+        return dx
+
     def index_of(self, pid) -> np.ndarray:
         """Current array index of persistent particle id(s) ``pid``."""
         inv = np.full(self._next_pid, -1, np.int64)
@@ -186,7 +226,7 @@ class Simulation:
                  gamma_n: float | None = None, gamma_t: float | None = None,
                  beta_n: float | None = None, beta_s: float | None = None,
                  length_walls: tuple[int, int] | None = None,
-                 integral_gain: float = 0.0) -> int:
+                 integral_gain: float = 0.0, stress_length: float | None = None) -> int:
         """Add a rigid straight wall ``p0 -> p1``; particles belong on its left side.
 
         ``kind``: ``"fixed"``, ``"velocity"`` (moves with ``velocity``) or ``"servo"``
@@ -195,7 +235,9 @@ class Simulation:
         default to the disc-disc ones.  ``length_walls=(a, b)``: the servo force is
         ``target_stress`` times the distance between walls ``a`` and ``b`` along this
         wall (default: the segment length).  ``integral_gain`` ``k_i`` [1/s] adds an
-        integral term to the servo (default 0).  Returns the wall index.
+        integral term to the servo (default 0).  ``stress_length``: a fixed length
+        ``L_s`` of the wall stress and servo force instead (e.g. the period of a
+        laterally periodic model for a wall overhanging it).  Returns the wall index.
         """
         kinds = {"fixed": S.WALL_FIXED, "velocity": S.WALL_VELOCITY, "servo": S.WALL_SERVO}
         if kind not in kinds:
@@ -212,6 +254,10 @@ class Simulation:
         p = self.prm
         row[S.W_TARGET], row[S.W_GAIN], row[S.W_VMAX] = target_stress, gain, vmax
         row[S.W_KI] = integral_gain
+        if stress_length is not None:
+            if not (stress_length > 0 and math.isfinite(stress_length)):
+                raise DEMInputError("add_wall: stress_length must be > 0")
+            row[S.W_LFIX] = stress_length
         row[S.W_KN] = p[S.P_KN] if kn is None else kn
         row[S.W_KS] = p[S.P_KS] if ks is None else ks
         row[S.W_MU] = p[S.P_MU] if mu is None else mu
@@ -566,6 +612,9 @@ class Simulation:
             elif st == S.ST_BLOWUP_OV:
                 raise DEMBlowUpError("overlap / radius", float(self.prm[S.P_FAILVAL]),
                                      float(self.prm[S.P_OVB]), int(self.ip[S.I_FAILSTEP]))
+            elif st == S.ST_PERIOD_SMALL:
+                self._check_period(float(self.prm[S.P_PERL]), float(self.prm[S.P_SKIN]))
+                raise DEMInputError("periodic length too short for the cell grid")
             if progress is not None:
                 progress(done)
 
@@ -591,13 +640,15 @@ class Simulation:
     # ------------------------------------------------------------------ output
     def contacts(self) -> dict:
         """Touching disc-disc contacts of the last step: indices ``i, j`` (normal from
-        j to i), force on ``i`` ``(fx, fy)``, overlap, contact point ``(xc, yc)``."""
+        j to i), force on ``i`` ``(fx, fy)``, overlap, branch vector ``(lx, ly) =
+        x_i - x_j`` (minimum image when periodic), contact point ``(xc, yc) = x_j +
+        (R_j - ov/2) n`` (next to ``x_j``, unwrapped)."""
         n = self.n_particles
         npair = int(self.C.ptr[n])
         ci = np.repeat(np.arange(n), np.diff(self.C.ptr))
         cj = self.C.cj[:npair].astype(np.int64)
         P = self.P
-        dx, dy = P.x[ci] - P.x[cj], P.y[ci] - P.y[cj]
+        dx, dy = self.min_image(P.x[ci] - P.x[cj]), P.y[ci] - P.y[cj]
         d = np.hypot(dx, dy)
         ov = P.r[ci] + P.r[cj] - d
         t = ov > 0
@@ -605,7 +656,7 @@ class Simulation:
         nx, ny = dx / d, dy / d
         a = P.r[cj] - 0.5 * ov
         return {"i": ci, "j": cj, "fx": self.C.fcx[:npair][t], "fy": self.C.fcy[:npair][t],
-                "overlap": ov, "nx": nx, "ny": ny,
+                "overlap": ov, "nx": nx, "ny": ny, "lx": dx, "ly": dy,
                 "xc": P.x[cj] + a * nx, "yc": P.y[cj] + a * ny,
                 "hx": self.C.hx[:npair][t], "hy": self.C.hy[:npair][t]}
 
@@ -671,9 +722,11 @@ class Simulation:
             sim.WC = S.from_npz_dict("WC", S.WallContacts, f)
             for k in ("W", "WI", "B", "BI", "BJ", "CL", "CPTR", "CIDX", "prm", "ip"):
                 setattr(sim, k, np.ascontiguousarray(f[k]))
-            if sim.W.shape[1] < S.W_NCOL:  # written before the servo integral columns
+            if sim.W.shape[1] < S.W_NCOL:  # written before the servo integral / stress length
                 sim.W = np.ascontiguousarray(np.hstack(
                     [sim.W, np.zeros((sim.W.shape[0], S.W_NCOL - sim.W.shape[1]))]))
+            if sim.prm.shape[0] < S.P_NCOL:  # written before the periodic slots: not periodic
+                sim.prm = np.concatenate([sim.prm, np.zeros(S.P_NCOL - sim.prm.shape[0])])
             sim._next_pid = int(meta["next_pid"])
         return sim
 

@@ -43,8 +43,10 @@ WallContacts = namedtuple("WallContacts", "ptr ww hx hy fx fy touch")
 # ---------------------------------------------------------------- walls (float columns)
 W_P0X, W_P0Y, W_P1X, W_P1Y, W_VX, W_VY, W_TARGET, W_GAIN, W_VMAX, W_KN, W_KS, W_MU, \
     W_GN, W_GT, W_BN, W_BS, W_FX, W_FY, W_KC, W_REFX, W_REFY, W_VMAXSEEN, W_STRESS, \
-    W_LENGTH, W_KI, W_INTEG = range(26)
-W_NCOL = 26
+    W_LENGTH, W_KI, W_INTEG, W_LFIX = range(27)
+W_NCOL = 27
+#: ``W_LFIX > 0``: a fixed servo / stress length [m] (e.g. the periodic length for a
+#: top wall that overhangs the period), else the segment or ``length_walls`` length
 # walls (int columns)
 WI_MODE, WI_LA, WI_LB, WI_NC = range(4)
 WI_NCOL = 4
@@ -60,15 +62,16 @@ C_NCOL = 11
 
 # ---------------------------------------------------------------- parameters
 P_DT, P_KN, P_KS, P_MU, P_GN, P_GT, P_BN, P_BS, P_ALPHA, P_GX, P_GY, P_SKIN, \
-    P_OVB, P_KEB, P_TIME, P_KE, P_MAXOV, P_FAILVAL = range(18)
-P_NCOL = 18
+    P_OVB, P_KEB, P_TIME, P_KE, P_MAXOV, P_FAILVAL, P_PERX0, P_PERL = range(20)
+P_NCOL = 20
+#: ``P_PERL > 0``: periodic in x with period ``[P_PERX0, P_PERX0 + P_PERL)`` (0: not periodic)
 I_STEP, I_NPAIR, I_NWC, I_NREBUILD, I_SINCE_REORDER, I_REORDER_EVERY, I_MODEL, \
     I_NOTENSION, I_VALID, I_STATUS, I_FAILSTEP, I_NEED, I_NBLK, I_LASTREBUILD = range(14)
 I_NCOL = 14
 
 MODEL_PFC, MODEL_LAMMPS = 0, 1
 # status codes returned by the step loop
-ST_OK, ST_NEED_PAIRS, ST_NEED_WALLS, ST_BLOWUP_KE, ST_BLOWUP_OV = 0, 1, 2, 3, 4
+ST_OK, ST_NEED_PAIRS, ST_NEED_WALLS, ST_BLOWUP_KE, ST_BLOWUP_OV, ST_PERIOD_SMALL = 0, 1, 2, 3, 4, 5
 
 
 def empty_particles(n: int) -> Particles:

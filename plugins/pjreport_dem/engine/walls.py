@@ -11,7 +11,8 @@ Wall force ``F_w`` = sum of the forces the discs exert on the wall.  Wall stress
 (compression positive) ``sigma_w = -(F_w . n)/L_s`` where the servo length ``L_s``
 is the segment length, or the distance between two reference walls measured along
 this wall's tangent (e.g. the current height of a biaxial specimen for a lateral
-wall).
+wall), or a fixed length given to the wall (``stress_length``: the period of a
+laterally periodic model, whose horizontal walls overhang the period).
 
 Servo control (PFC): target force ``F_t = sigma_target * L_s`` each step; normal
 speed ``v_n = G (e + k_i int e dt)``, force error ``e = F_t - (-F_w . n)``, with
@@ -28,7 +29,7 @@ import math
 
 from numba import njit
 
-from .state import (W_FX, W_FY, W_GAIN, W_INTEG, W_KC, W_KI, W_KN, W_LENGTH, W_P0X, W_P0Y,
+from .state import (W_FX, W_FY, W_GAIN, W_INTEG, W_KC, W_KI, W_KN, W_LENGTH, W_LFIX, W_P0X, W_P0Y,
                     W_P1X, W_P1Y, W_REFX, W_REFY, W_STRESS, W_TARGET, W_VMAX, W_VMAXSEEN,
                     W_VX, W_VY, WALL_SERVO, WI_LA, WI_LB, WI_MODE, WI_NC)
 
@@ -46,6 +47,11 @@ def wall_frame(W, w):
 
 @njit(cache=True, error_model="numpy")
 def servo_length(W, WI, w):
+    """The length ``L_s`` of the wall stress: fixed (``W_LFIX > 0``, e.g. the period of a
+    laterally periodic model for a wall overhanging it), the distance between the two
+    ``length_walls``, or the segment length."""
+    if W[w, W_LFIX] > 0.0:
+        return W[w, W_LFIX]
     tx, ty, nx, ny, L = wall_frame(W, w)
     a = WI[w, WI_LA]
     b = WI[w, WI_LB]
