@@ -30,6 +30,22 @@ def test_placement_has_no_overlap():
     assert np.all(xy[:, 0] >= r) and np.all(xy[:, 0] <= 0.1 - r)
 
 
+@pytest.mark.parametrize("width", [0.1, 0.014])  # 0.014: 1 hash column (cell 8 mm)
+def test_periodic_placement_has_no_overlap_across_the_seam(width):
+    """Periodic in x: centres in [0, W), no overlap with the minimum image
+    ``dx - W round(dx/W)`` either; the seam is used (discs closer to it than r)."""
+    rng = np.random.default_rng(1)
+    r = rng.uniform(0.001, 0.004, 300 if width > 0.05 else 40)
+    xy = place_without_overlap(r, width, 0.2, rng, periodic=True)
+    dx = xy[:, None, 0] - xy[None, :, 0]
+    dx -= width * np.floor(dx / width + 0.5)
+    d = np.hypot(dx, xy[:, None, 1] - xy[None, :, 1])
+    np.fill_diagonal(d, np.inf)
+    assert np.all(d >= r[:, None] + r[None, :])
+    assert np.all((xy[:, 0] >= 0) & (xy[:, 0] < width))
+    assert np.any((xy[:, 0] < r) | (xy[:, 0] > width - r))
+
+
 def test_radius_expansion_follows_table3_and_reaches_band(specimen):
     factors = [s["scale_factor"] for s in specimen.stages[:9]]
     assert factors == list(TABLE3_SCALE_FACTORS)

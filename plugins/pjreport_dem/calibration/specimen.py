@@ -93,30 +93,44 @@ class Specimen:
         return lo <= self.porosity <= hi
 
 
-def place_without_overlap(radii, width, height, rng, max_tries: int = 2000) -> np.ndarray:
+def place_without_overlap(radii, width, height, rng, max_tries: int = 2000,
+                          periodic: bool = False) -> np.ndarray:
     """Random sequential addition of discs in ``[0, W] x [0, H]``, largest first.
 
     A uniform cell hash (cell = largest diameter) makes each trial O(1).  Raises
     ``RuntimeError`` if a disc finds no place in ``max_tries`` trials (too dense:
-    start the expansion from smaller radii).
+    start the expansion from smaller radii).  ``periodic``: periodic in x with period
+    ``W`` (centres anywhere in ``[0, W)``, the overlap test across the seam with the
+    minimum image ``dx - W round(dx/W)``, the hash columns wrap).
     """
     r = np.asarray(radii, float)
     order = np.argsort(-r)
     cs = 2.0 * r.max()
     ncx, ncy = int(width / cs) + 1, int(height / cs) + 1
+    cw = cs
+    if periodic:  # columns at least cs wide that tile the period
+        ncx = max(1, int(width / cs))
+        cw = width / ncx
     cells: dict = {}
     xy = np.zeros((len(r), 2))
     for i in order:
         ri = r[i]
         for _ in range(max_tries):
-            x = rng.uniform(ri, width - ri)
+            x = rng.uniform(0.0, width) if periodic else rng.uniform(ri, width - ri)
             y = rng.uniform(ri, height - ri)
-            cx, cy = int(x / cs), int(y / cs)
+            cx, cy = min(int(x / cw), ncx - 1), int(y / cs)
+            if periodic:
+                cols = sorted({(cx + k) % ncx for k in (-1, 0, 1)})
+            else:
+                cols = range(max(cx - 1, 0), min(cx + 2, ncx))
             ok = True
-            for gx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+            for gx in cols:
                 for gy in range(max(cy - 1, 0), min(cy + 2, ncy)):
                     for j in cells.get((gx, gy), ()):
-                        if (xy[j, 0] - x) ** 2 + (xy[j, 1] - y) ** 2 < (r[j] + ri) ** 2:
+                        dx = xy[j, 0] - x
+                        if periodic:
+                            dx -= width * math.floor(dx / width + 0.5)
+                        if dx ** 2 + (xy[j, 1] - y) ** 2 < (r[j] + ri) ** 2:
                             ok = False
                             break
                     if not ok:
