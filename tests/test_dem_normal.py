@@ -72,14 +72,43 @@ def sand(setup):
 def test_free_field_stress_matches_overburden(sand):
     s, spec, out = sand
     ff = out["free_field"]
+    assert spec["lateral_boundary"] == "periodic"  # the default
     # boundaries in equilibrium: servo top wall at its target, floor carries top stress + weight (1 %)
     assert ff["top_wall_stress_Pa"] == pytest.approx(ff["q_top_Pa"], rel=0.01)
     assert ff["floor_stress_Pa"] == pytest.approx(ff["floor_overburden_Pa"], rel=0.01)
-    # band across the box at the axis: ~5 discs per D here, force-chain scatter of the band
-    # average ~25 %: 30 % at this coarse scale (5 % at the default scale, docs/dem-backend.md)
-    assert abs(ff["free_field_error"]) < 0.30
+    # band over the whole period at the axis: in static equilibrium it carries the top wall
+    # stress + the weight above each level exactly; left are the convergence criteria
+    # (unbalanced ratio 1e-2, top wall 1 %) and the cut through discs of the weight above:
+    # 3 %, even at this coarse scale (~5 discs per D; measured -0.2 to -0.6 % for seeds 7-9;
+    # the smooth side walls gave -13 to +25 % here)
+    assert abs(ff["free_field_error"]) < 0.03
     assert ff["overburden_axis_Pa"] == pytest.approx(s.ground.effective_vertical_stress(s.axis_depth_m), rel=1e-9)
     assert 0.2 < ff["K0"] < 1.2
+
+
+@pytest.mark.parametrize("lateral", ["periodic", "walls"])
+def test_lateral_boundary_option(setup, lateral):
+    """``periodic``: floor and top wall only, period = box width; ``walls``: the four smooth
+    walls of the former model. Both balance the top and floor stresses (1 %); the walled
+    band (D/2 clear of the walls) scatters by force chains: 30 % at this coarse scale."""
+    from pjreport.cache import cache_key
+    from pjreport_dem.normal_force import backend as B
+    from pjreport_dem.normal_force import section as SEC
+
+    o = _options(setup, lateral_boundary=lateral)
+    cal, _, _ = B.load_calibration(o, str(PROJECTS))
+    spec = B.section_spec(setup["sections"][0], o, cal, 8)
+    other = B.section_spec(setup["sections"][0], _options(setup), cal, 8)
+    assert (cache_key("dem-geostatic", {"spec": spec}) == cache_key("dem-geostatic", {"spec": other})) == (lateral == "periodic")
+    sim, ff = SEC.geostatic(spec)
+    if lateral == "periodic":
+        assert sim.n_walls == 2 and sim.periodic_x == (0.0, spec["width_m"])
+        assert abs(ff["free_field_error"]) < 0.03
+    else:
+        assert sim.n_walls == 4 and sim.periodic_x is None
+        assert abs(ff["free_field_error"]) < 0.30
+    assert ff["top_wall_stress_Pa"] == pytest.approx(ff["q_top_Pa"], rel=0.01)
+    assert ff["floor_stress_Pa"] == pytest.approx(ff["floor_overburden_Pa"], rel=0.01)
 
 
 def test_sand_normal_force_between_arching_and_full_overburden(setup, sand):

@@ -5,7 +5,8 @@ circumference is computed section by section with the calibrated DEM (plane stra
 then multiplied by the interface friction coefficient by the pipeline
 (``f = k_alpha mu N'``). Each section (:mod:`.section`):
 
-* soil box ``width_D`` pipe diameters wide (paper: > 5 D), from a stress boundary
+* soil box ``width_D`` pipe diameters wide (paper: > 5 D), periodic in x with that
+  period (``lateral_boundary``; or smooth side walls), from a stress boundary
   ``top_cover_D`` diameters above the crown (servo wall at the effective overburden
   ``sigma'_v(z_top) = q_s + sum gamma'_i h_i``; ``top_cover_D = none``: the ground
   surface) to ``depth_below_invert_D`` diameters below the invert (paper: >= 2 D);
@@ -62,6 +63,9 @@ class Options(BaseModel):
     scale: float = Field(DEFAULT_SCALE, gt=1.0, le=200.0,
                          description="particle scale factor s: discs are s times the calibrated 5-20 mm grains")
     width_D: float = Field(5.0, ge=3.0, le=12.0, description="box width in pipe diameters (paper: > 5)")
+    lateral_boundary: Literal["periodic", "walls"] = Field(
+        "periodic", description="box sides: periodic in x with the box width as period, or smooth rigid walls "
+                                "(both model a row of pipes width_D apart; walls leave a looser packing along them)")
     depth_below_invert_D: float = Field(2.0, ge=1.0, le=6.0, description="box depth below the invert in D (paper: >= 2)")
     top_cover_D: float | None = Field(1.0, ge=0.5, le=10.0,
                                       description="modelled cover above the crown in D, the rest replaced by a servo stress boundary; none: up to the ground surface")
@@ -122,7 +126,7 @@ def section_spec(s: Section, o: Options, cal: dict, seed: int) -> dict:
     axis_below = s.axis_depth_m > g.groundwater_depth_m
     return {
         "D_m": D, "overcut_m": s.overcut_m, "cover_m": s.cover_m, "wall_thickness_m": 0.5 * (D - s.pipe_inner_diameter_m),
-        "width_m": o.width_D * D, "z_top_m": z_top, "z_bot_m": z_bot,
+        "width_m": o.width_D * D, "lateral_boundary": o.lateral_boundary, "z_top_m": z_top, "z_bot_m": z_bot,
         "surcharge_Pa": g.surcharge_Pa, "gamma_eff": gam,
         "pipe_weight_N_per_m": s.pipe_weight_N_per_m,
         "water_buoyancy_N_per_m": g.gamma_w * math.pi * D ** 2 / 4 if axis_below else 0.0,
@@ -282,7 +286,7 @@ def _job_error(j: dict, name: str, message: str, code):
 # ------------------------------------------------------------------ the model
 class DemNormalForce:
     id = "dem"
-    version = "0.1.0"
+    version = "0.2.0"  # 0.2.0: laterally periodic sections by default (cache entries of 0.1.0 not reused)
     title = "DEM plane-strain sections (calibrated discs, Ji, Ni & Barla 2019 section 4.2)"
     provenance = ("Ji, Ni & Barla (2019) Underground Space 4(4) section 4.2: normal force from calibrated 2D DEM "
                   "sections (big-particle or bonded-ring lining, overcut, clumps); engine pjreport_dem; stress boundary, "
@@ -382,7 +386,9 @@ class DemNormalForce:
         t = Trace(f"Normal force N' by DEM ({case.state.value})", s.chainage_m,
                   references=["Ji, Ni & Barla (2019) section 4.2", "docs/dem-backend.md"])
         ff = r["free_field"]
-        t.add("Free-field vertical stress at the axis (DEM)", "sigma'_v", "Love-Weber, circle D/2 at the axis",
+        band = ("D-high band over the period" if o.lateral_boundary == "periodic"
+                else "D-high band across the box, D/2 clear of the side walls")
+        t.add("Free-field vertical stress at the axis (DEM)", "sigma'_v", f"Love-Weber, {band}, at the axis",
               f"overburden {ff['overburden_axis_Pa'] / 1e3:.1f} kPa, error {ff['free_field_error'] * 100:+.1f} %",
               ff["sigma_v_axis_Pa"] / 1e3, "kPa")
         t.add("Lateral coefficient (DEM free field)", "K_0", "sigma'_h / sigma'_v", f"{ff['sigma_h_axis_Pa'] / 1e3:.1f} / {ff['sigma_v_axis_Pa'] / 1e3:.1f} kPa", ff["K0"], "-")

@@ -19,9 +19,13 @@ Stages (equations in docs/dem-backend.md):
    measured solid fraction ``1 - n`` of the box.
 3. **Geostatic state**: gravity on, friction ``mu``; a servo top wall at
    ``q_top = sigma'_v(z_top)`` replaces the cover above ``z_top`` (stress boundary);
-   smooth rigid side walls and floor. Cycled to equilibrium (mean unbalanced force /
-   mean contact force below ``tol``). Check: the vertical stress in a circle of radius
-   D/2 at the pipe axis against ``sigma'_v(z_axis)`` (5 %), and ``K0 = sigma_xx/sigma_yy``.
+   smooth rigid floor; laterally periodic with the period B (``lateral_boundary =
+   "periodic"``, the default) or smooth rigid side walls (``"walls"``). Both are
+   mirror-symmetric boundaries of a row of pipes B apart; the periodic one has no
+   looser packing along a wall. Cycled to equilibrium (mean unbalanced force / mean
+   contact force below ``tol``). Check: the vertical stress in a D high band over the
+   period (walls: D/2 clear of them) at the pipe axis against ``sigma'_v(z_axis)``
+   (5 %), and ``K0 = sigma_xx/sigma_yy``.
 4. **Excavation**: discs intersecting the bore circle ``R_b = D/2 + t_oc`` are deleted
    (whole clumps), keeping the contact springs of the rest; the lining is inserted:
    ``big_particle`` = one smooth rigid circle of radius D/2 (a 96-sided polygon of
@@ -48,7 +52,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -68,6 +72,7 @@ N_MEMBRANE = 72  # slurry support servo walls
 N_BINS = 36  # 10 deg bins of the normal-stress distribution
 CONTROL_EVERY = 10  # steps between pipe velocity updates
 CHECK_EVERY = 500
+OVERHANG = 0.1  # periodic: floor and top wall overhang the period by this fraction of B each side
 
 Progress = Callable[[str, float], None]
 
@@ -127,7 +132,8 @@ def geostatic(spec: dict, progress: Progress = _nothing) -> tuple[Simulation, di
     psd = PSD(tuple(spec["psd_fractions"]), tuple(e * spec["scale"] for e in spec["psd_edges_m"]))
     r = psd.sample_radii(B * Hm, spec["design_porosity"], rng)
     progress("placing discs", 0.0)
-    xy = place_without_overlap(r * GROW_FROM, B, Hm, rng)
+    periodic = spec["lateral_boundary"] == "periodic"
+    xy = place_without_overlap(r * GROW_FROM, B, Hm, rng, periodic=periodic)
     sim = Simulation(kn=m["kn"], ks=m["ks"], mu=0.0, gravity=(0.0, 0.0), local_damping=m["damping"])
     nclump = int(round(spec["clump_fraction"] * len(r)))
     is_clump = np.zeros(len(r), bool)
@@ -137,10 +143,11 @@ def geostatic(spec: dict, progress: Progress = _nothing) -> tuple[Simulation, di
     for i in np.flatnonzero(is_clump):
         px, py, pr = clump_pebbles(xy[i, 0], xy[i, 1], r[i] * GROW_FROM, rng.uniform(0, 2 * math.pi))
         sim.add_clump(px, py, pr, density=rho0)
-    add_box_walls(sim, B, Hm)
+    floor, top, walls = box_walls(sim, B, Hm, periodic)
     sim.set_dt(_timestep(sim, m["kn"], spec["dt_factor"]))
     progress("radius growth", 0.05)
-    steps = grow_to_pressure(sim, 1.0 / GROW_FROM, GROWTH_PRESSURE_FRACTION * sigma_v_eff(spec, spec["z_top_m"]) + 2e3)
+    steps = grow_to_pressure(sim, 1.0 / GROW_FROM, GROWTH_PRESSURE_FRACTION * sigma_v_eff(spec, spec["z_top_m"]) + 2e3,
+                             walls=walls)
 
     # ---- effective unit weight through the density
     P = sim.P
@@ -157,13 +164,13 @@ def geostatic(spec: dict, progress: Progress = _nothing) -> tuple[Simulation, di
     EA.set_contact_properties(sim, m["kn"], m["ks"], m["mu"], walls_mu=0.0)
     sim.prm[S.P_GY] = -G
     q_top = sigma_v_eff(spec, spec["z_top_m"])
-    EA.set_wall_servo(sim, TOP, q_top, vmax=0.2, gain=0.5)
+    EA.set_wall_servo(sim, top, q_top, vmax=0.2, gain=0.5)
     sim.set_dt(_timestep(sim, m["kn"], spec["dt_factor"]))
     steps += _settle(sim, spec, progress, "geostatic equilibrium", 0.1, 0.9, spec["max_steps_geostatic"],
-                     extra=BoxBalance(spec))
+                     extra=BoxBalance(spec, floor, top))
     info = free_field(sim, spec)
-    info["top_wall_stress_Pa"] = sim.wall_stress(TOP)
-    info["floor_stress_Pa"] = sim.wall_stress(BOTTOM)
+    info["top_wall_stress_Pa"] = sim.wall_stress(top)
+    info["floor_stress_Pa"] = sim.wall_stress(floor)
     info["floor_overburden_Pa"] = sigma_v_eff(spec, spec["z_bot_m"])
     info.update({"n_particles": int(sim.n_particles), "n_clumps": int(sim.CL.shape[0]),
                  "solid_fraction": phi_s, "q_top_Pa": q_top, "steps": int(steps),
@@ -173,10 +180,28 @@ def geostatic(spec: dict, progress: Progress = _nothing) -> tuple[Simulation, di
     return sim, info
 
 
-def grow_to_pressure(sim, max_factor: float, pressure: float, increment: float = 0.01, steps: int = 100) -> int:
+def box_walls(sim, B: float, Hm: float, periodic: bool) -> tuple[int, int, list[int]]:
+    """The box: smooth floor and top wall, and smooth side walls or a period B in x.
+    Periodic: floor and top overhang the period by ``OVERHANG B`` each side (positions
+    are not wrapped, a disc near the seam may drift past it) and their stress is taken
+    per period length (``stress_length = B``). Returns (floor, top, all walls)."""
+    if not periodic:
+        add_box_walls(sim, B, Hm)
+        return BOTTOM, TOP, [0, 1, 2, 3]
+    ex = OVERHANG * B
+    kw = {"kind": "velocity", "velocity": (0.0, 0.0), "mu": 0.0, "stress_length": B}
+    floor = sim.add_wall((-ex, 0.0), (B + ex, 0.0), **kw)
+    top = sim.add_wall((B + ex, Hm), (-ex, Hm), **kw)
+    sim.set_periodic_x(0.0, B)
+    return floor, top, [floor, top]
+
+
+def grow_to_pressure(sim, max_factor: float, pressure: float, increment: float = 0.01, steps: int = 100,
+                     walls: Sequence[int] = (0, 1, 2, 3)) -> int:
     """Grow all radii in steps of ``increment`` (relative) up to ``max_factor`` times the
-    start, stopping early when the *settled* mean stress on the four box walls exceeds
-    ``pressure`` (Pa): a dense packing without a large locked-in stress. Returns the steps."""
+    start, stopping early when the *settled* mean stress on the box ``walls`` (the four
+    walls, or floor and top of a periodic box) exceeds ``pressure`` (Pa): a dense packing
+    without a large locked-in stress. Returns the steps."""
     f, done = 1.0, 0
     while f < max_factor * (1 - 1e-12):
         step = min(1.0 + increment, max_factor / f)
@@ -184,10 +209,10 @@ def grow_to_pressure(sim, max_factor: float, pressure: float, increment: float =
         f *= step
         EA.run(sim, steps)
         done += steps
-        if np.mean([sim.wall_stress(w) for w in range(4)]) >= pressure:
+        if np.mean([sim.wall_stress(w) for w in walls]) >= pressure:
             EA.run(sim, 10 * steps)  # settle, then judge again
             done += 10 * steps
-            if np.mean([sim.wall_stress(w) for w in range(4)]) >= pressure:
+            if np.mean([sim.wall_stress(w) for w in walls]) >= pressure:
                 break
     EA.run(sim, 10 * steps)
     return done + 10 * steps
@@ -196,7 +221,8 @@ def grow_to_pressure(sim, max_factor: float, pressure: float, increment: float =
 def strip_solid_fraction(sim, B: float, Hm: float, D: float) -> np.ndarray:
     """Solid fraction of the vertical strip (width ~D/2, full height) each disc is in,
     per disc: the density ``gamma'/(g phi_strip)`` then gives every strip the ground's
-    unit weight, also near the side walls where the packing is looser."""
+    unit weight, also near the side walls where the packing is looser (periodic: the
+    strips are alike, the correction is small but harmless)."""
     P = sim.P
     n = max(1, int(round(B / (0.5 * D))))
     k = np.clip((P.x / B * n).astype(int), 0, n - 1)
@@ -228,16 +254,23 @@ def _settle(sim, spec, progress, label, f0, f1, max_steps, extra=None) -> int:
     return done
 
 
-def rect_stress(sim, x0: float, x1: float, y0: float, y1: float) -> np.ndarray:
+def rect_stress(sim, x0: float | None, x1: float | None, y0: float, y1: float) -> np.ndarray:
     """Love-Weber stress (compression positive) in the rectangle [x0, x1] x [y0, y1]:
     ``sigma = (1/A) sum_c f (x) l * (fraction of the branch inside)`` (branch clipped to
-    the rectangle, so a cut through it counts exactly; disc-disc contacts only)."""
+    the rectangle, so a cut through it counts exactly; disc-disc contacts only).
+    ``x0 = x1 = None``: the band over the whole period of a periodic model (branches,
+    minimum images, clipped in y only; ``A`` = period x height)."""
     P = sim.P
     c = sim.contacts()
-    xi, yi, xj, yj = P.x[c["i"]], P.y[c["i"]], P.x[c["j"]], P.y[c["j"]]
-    dx, dy = xi - xj, yi - yj
+    xj, yj = P.x[c["j"]], P.y[c["j"]]
+    dx, dy = c["lx"], c["ly"]
     t0, t1 = np.zeros_like(dx), np.ones_like(dx)
-    for p, q in ((-dx, xj - x0), (dx, x1 - xj), (-dy, yj - y0), (dy, y1 - yj)):
+    clips = [(-dy, yj - y0), (dy, y1 - yj)]
+    if x0 is None:
+        x0, x1 = 0.0, sim.periodic_x[1]
+    else:
+        clips = [(-dx, xj - x0), (dx, x1 - xj)] + clips
+    for p, q in clips:
         with np.errstate(divide="ignore", invalid="ignore"):
             t = q / p
         t0 = np.where(p < 0, np.maximum(t0, t), t0)
@@ -251,12 +284,15 @@ def rect_stress(sim, x0: float, x1: float, y0: float, y1: float) -> np.ndarray:
 
 
 def free_field(sim, spec: dict) -> dict:
-    """Vertical stress and K0 before excavation in a D high band across the box, D/2 clear
-    of each side wall (Love-Weber, :func:`rect_stress`), at the crown, axis and invert
-    depths, and in a circle of radius D/2 at the axis, against the effective overburden."""
+    """Vertical stress and K0 before excavation in a D high band across the box (over the
+    whole period when periodic: in equilibrium it carries exactly the overburden; with
+    side walls D/2 clear of each), Love-Weber (:func:`rect_stress`), at the crown, axis
+    and invert depths, and in a circle of radius D/2 at the axis, against the effective
+    overburden."""
     D = spec["D_m"]
     xc = 0.5 * spec["width_m"]
     half = 0.5 * spec["width_m"] - 0.5 * D
+    x0, x1 = (None, None) if sim.periodic_x is not None else (xc - half, xc + half)
     z_axis = spec["cover_m"] + 0.5 * D
     rows = []
     for dz in (-1.0, 0.0, 1.0):
@@ -264,7 +300,7 @@ def free_field(sim, spec: dict) -> dict:
         y = spec["z_bot_m"] - z
         if y - 0.5 * D < 0 or z - 0.5 * D < spec["z_top_m"]:
             continue
-        st = rect_stress(sim, xc - half, xc + half, y - 0.5 * D, y + 0.5 * D)
+        st = rect_stress(sim, x0, x1, y - 0.5 * D, y + 0.5 * D)
         target = sigma_v_eff(spec, z)
         rows.append({"depth_m": z, "sigma_v_Pa": float(st[1, 1]), "sigma_h_Pa": float(st[0, 0]),
                      "overburden_Pa": target, "error": float(st[1, 1] / target - 1.0),
@@ -279,14 +315,16 @@ def free_field(sim, spec: dict) -> dict:
 class BoxBalance:
     """Geostatic convergence: top wall at its target and the floor carrying the weight."""
 
-    def __init__(self, spec: dict):
+    def __init__(self, spec: dict, floor_wall: int = BOTTOM, top_wall: int = TOP):
         self.q = sigma_v_eff(spec, spec["z_top_m"])
         self.floor = sigma_v_eff(spec, spec["z_bot_m"])
+        self.walls = (floor_wall, top_wall)
 
     def run(self, sim, n: int) -> None:
         EA.run(sim, n)
-        self.top_err = abs(sim.wall_stress(TOP) - self.q) / self.floor
-        self.floor_err = abs(sim.wall_stress(BOTTOM) / self.floor - 1.0)
+        fw, tw = self.walls
+        self.top_err = abs(sim.wall_stress(tw) - self.q) / self.floor
+        self.floor_err = abs(sim.wall_stress(fw) / self.floor - 1.0)
 
     def balanced(self) -> bool:
         return self.top_err < 0.01 and self.floor_err < 0.01
@@ -467,7 +505,8 @@ def force_chains(sim, xc, yc, D, walls, ring, window: float = 1.6, limit: int = 
     P = sim.P
     c = sim.contacts()
     f = np.hypot(c["fx"], c["fy"])
-    x1, y1, x2, y2 = P.x[c["i"]] - xc, P.y[c["i"]] - yc, P.x[c["j"]] - xc, P.y[c["j"]] - yc
+    x1, y1 = P.x[c["i"]] - xc, P.y[c["i"]] - yc
+    x2, y2 = x1 - c["lx"], y1 - c["ly"]  # the partner's image next to disc i (periodic)
     h = window * D
     inside = (np.abs(x1) < h) & (np.abs(y1) < h)
     strong = inside & (f > (f[inside].mean() if inside.any() else 0.0))
