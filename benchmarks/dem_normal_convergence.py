@@ -32,6 +32,8 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=1, help="seeds per scale (scatter of N')")
     ap.add_argument("--seed-offset", type=int, default=0, help="first seed = project seed + this")
     ap.add_argument("--no-boundary", action="store_true", help="skip the stress-boundary comparison")
+    ap.add_argument("--lateral-boundary", choices=["periodic", "walls"], default="periodic",
+                    help="box sides (models.normal_force.lateral_boundary)")
     ap.add_argument("--json", default=str(ROOT / "benchmarks" / "results" / "dem_normal_convergence.json"))
     a = ap.parse_args()
 
@@ -49,7 +51,7 @@ def main() -> None:
     fric = registry.models["friction_table"][p.models.friction_table.id]
     case = InterfaceCase(InterfaceState.SAND, 1.0)
     mu = fric.coefficient(pipeline._query(s, case.state, 1.0), p.models.friction_table).mu
-    base = p.models.normal_force
+    base = p.models.normal_force.model_copy(update={"lateral_boundary": a.lateral_boundary})
     cal, source, _ = B.load_calibration(base, str(loaded.directory))
 
     def one(scale, seed, **over):
@@ -57,17 +59,20 @@ def main() -> None:
         spec = B.section_spec(s, o, cal, seed)
         cs = B.case_spec(spec, case, mu, o.lining)
         load0 = os.getloadavg()[0]
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = SEC.run_section(spec, cs)
-        total = time.perf_counter() - t0
+        total, cpu = time.perf_counter() - t0, time.process_time() - c0
         ff = out["free_field"]
-        row = {"scale": scale, "seed": seed, **over, "n_particles": ff["n_particles"],
+        row = {"scale": scale, "seed": seed, "lateral_boundary": o.lateral_boundary, **over,
+               "n_particles": ff["n_particles"],
                "mean_diameter_m": ff["mean_diameter_m"], "N_kN_per_m": out["N_per_m"] / 1e3,
                "contact_arc_deg": out["contact_arc_deg"], "free_field_error": ff["free_field_error"],
                "K0": ff["K0"], "sigma_v_axis_kPa": ff["sigma_v_axis_Pa"] / 1e3,
                "overburden_axis_kPa": ff["overburden_axis_Pa"] / 1e3, "profile": ff["profile"],
                "geostatic_steps": ff["steps"], "excavation_steps": out["steps"],
-               "geostatic_s": ff["seconds"], "excavation_s": out["seconds"], "total_s": total,
+               "top_wall_stress_kPa": ff["top_wall_stress_Pa"] / 1e3, "floor_stress_kPa": ff["floor_stress_Pa"] / 1e3,
+               "floor_overburden_kPa": ff["floor_overburden_Pa"] / 1e3,
+               "geostatic_s": ff["seconds"], "excavation_s": out["seconds"], "total_s": total, "cpu_s": cpu,
                "load_before": load0, "load_after": os.getloadavg()[0]}
         print(json.dumps({k: v for k, v in row.items() if k != "profile"}), flush=True)
         return row
@@ -83,7 +88,7 @@ def main() -> None:
     mean = {sc: sum(v) / len(v) for sc, v in by.items()}
     spread = {sc: (max(v) - min(v)) / (sum(v) / len(v)) for sc, v in by.items()}
     finest = sorted(mean)[:2]
-    change = abs(mean[finest[0]] - mean[finest[1]]) / mean[finest[0]]
+    change = abs(mean[finest[0]] - mean[finest[1]]) / mean[finest[0]] if len(finest) == 2 else None
     def avg(rs, k):
         return sum(r[k] for r in rs) / len(rs)
 
@@ -92,7 +97,8 @@ def main() -> None:
     out = {"project": Path(a.project).name, "chainage_m": s.chainage_m, "case": "sand", "mu_pipe": mu,
            "calibration": source, "rows": rows, "mean_N_kN_per_m": {str(k): v for k, v in mean.items()},
            "seed_spread": {str(k): v for k, v in spread.items()},
-           "two_finest": finest, "change_between_two_finest": change, "below_10_percent": change < 0.10,
+           "two_finest": finest, "change_between_two_finest": change,
+           "below_10_percent": change < 0.10 if change is not None else None,
            "stress_boundary": {"scale": a.boundary_scale, "seeds": a.seeds,
                                "stress_boundary": {k: avg(ref, k) for k in keys},
                                "full_cover": {k: avg(boundary, k) for k in keys}} if boundary else None,
@@ -100,7 +106,7 @@ def main() -> None:
            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
     Path(a.json).parent.mkdir(parents=True, exist_ok=True)
     Path(a.json).write_text(json.dumps(out, indent=1))
-    print(f"two finest {finest}: change {change:.1%}; wrote {a.json}")
+    print(f"two finest {finest}: change {change if change is None else f'{change:.1%}'}; wrote {a.json}")
 
 
 if __name__ == "__main__":
