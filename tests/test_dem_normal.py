@@ -212,6 +212,9 @@ def test_cli_bad_calibration_exits_3_with_key_path(runner, variant, tmp_path, mo
     path = _dem_project(variant, lining="steel_tube")
     res = runner.invoke(app, ["build", str(path), "-o", str(tmp_path / "o"), "--format", "json", "-q"])
     assert res.exit_code == 3 and "models.normal_force.lining" in plain(res.output)
+    path = _dem_project(variant, lateral_boundary="mirror")
+    res = runner.invoke(app, ["build", str(path), "-o", str(tmp_path / "o"), "--format", "json", "-q"])
+    assert res.exit_code == 3 and "models.normal_force.lateral_boundary" in plain(res.output)
 
 
 def test_cli_build_report_side_by_side(runner, variant, tmp_path, monkeypatch):
@@ -223,6 +226,7 @@ def test_cli_build_report_side_by_side(runner, variant, tmp_path, monkeypatch):
     assert r["normal_force"]["backend"] == "dem"
     html = (tmp_path / "o" / "report.html").read_text()
     assert 'id="dem-vs-analytical"' in html and 'id="dem-lining"' in html and "data:image/png;base64" in html
+    assert "D wide (periodic sides)" in html
     assert "lies between the lower" in html or "does not lie between the lower" in html
     assert "terzaghi_arching" in html  # the sensitivity surrogate and the analytical column
 

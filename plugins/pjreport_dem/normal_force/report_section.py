@@ -175,7 +175,9 @@ class DemNormalSection:
         h.append(f"<p>Normal force N' around the pipe from plane-strain DEM sections (backend <code>dem</code> "
                  f"{escape(registry.models['normal_force']['dem'].version)}): discs {o['scale']:g} times the calibrated "
                  f"grains ({ff['n_particles']:,} discs, mean diameter {ff['mean_diameter_m'] * 1e3:.0f} mm), box "
-                 f"{o['width_D']:g} D wide to {o['depth_below_invert_D']:g} D below the invert, "
+                 f"{o['width_D']:g} D wide ("
+                 + ("periodic sides" if o.get("lateral_boundary") == "periodic" else "smooth side walls")
+                 + f") to {o['depth_below_invert_D']:g} D below the invert, "
                  + ("the full cover" if o["top_cover_D"] is None else f"a servo stress boundary {o['top_cover_D']:g} D above the crown")
                  + f", lining <i>{escape(o['lining'])}</i>. Microparameters: {escape(first['calibration'])}"
                  + (" <b>(provisional)</b>" if first["calibration_provisional"] else "") + ".</p>")
