@@ -72,6 +72,35 @@ def test_results_do_not_depend_on_thread_count():
         assert np.array_equal(v, arrays(b)[k]), k
 
 
+def _run_forked_child(queue):
+    c = gas(seed=2)
+    c.run(400, threads=2)
+    queue.put(arrays(c))
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="needs fork")
+def test_child_forked_after_parallel_runs_and_matches():
+    """GNU OpenMP cannot run a parallel region in a child forked after the parent ran
+    one (numba terminates the child with SIGTERM): the engine runs such a child on the
+    serial driver, with the same result bit for bit."""
+    import multiprocessing as mp
+
+    import numba
+
+    a = gas(seed=2)
+    a.run(400, threads=2)  # the parent runs the parallel passes first
+    assert numba.threading_layer() == "omp"  # the layer the engine selects (docs/dem.md)
+    ctx = mp.get_context("fork")
+    queue = ctx.Queue()
+    p = ctx.Process(target=_run_forked_child, args=(queue,))
+    p.start()
+    child = queue.get(timeout=60)
+    p.join(30)
+    assert p.exitcode == 0
+    for k, v in arrays(a).items():
+        assert np.array_equal(v, child[k]), k
+
+
 def test_verlet_list_holds_every_contact():
     """After every step the list's touching set equals a brute-force O(N^2) search,
     and every pair closer than R_i + R_j + skin - (displacements since the build)

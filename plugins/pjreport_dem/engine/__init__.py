@@ -9,11 +9,19 @@ import os as _os
 
 import numba as _numba
 
-# numba's OpenMP layer stalls at every parallel region on a busy machine (threads go
-# to sleep and are woken late: 2 threads ran 5x slower than 1 on the shared bench
-# host); its own workqueue pool does not.  An explicit NUMBA_THREADING_LAYER wins.
+# Threading layer (docs/dem.md, "Threads"): GNU OpenMP first.  Its calling thread takes a
+# share of every parallel region and an idle worker spins briefly before it sleeps, so
+# the two regions of a step do not wait for a wake-up; numba's workqueue layer hands
+# each region to sleeping pool threads and reached 1.1-1.3x on 2 threads here against
+# OpenMP's 1.8-1.9x.  A short spin (GOMP_SPINCOUNT) keeps OpenMP from burning a core a
+# loaded host needs: with the libgomp default 2 threads fell behind 1 thread there.
+# GNU OpenMP is not fork-safe: see ``Simulation.run`` (a forked child runs serially).
+# An explicit NUMBA_THREADING_LAYER, GOMP_SPINCOUNT or OMP_WAIT_POLICY wins.
 if "NUMBA_THREADING_LAYER" not in _os.environ:
-    _numba.config.THREADING_LAYER = "workqueue"
+    _numba.config.THREADING_LAYER = "default"
+    _numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
+if "GOMP_SPINCOUNT" not in _os.environ and "OMP_WAIT_POLICY" not in _os.environ:
+    _os.environ["GOMP_SPINCOUNT"] = "2000"  # read when numba first loads libgomp
 
 from .errors import DEMBlowUpError, DEMInputError  # noqa: E402
 from .measure import MeasurementCircle, lens_area  # noqa: E402

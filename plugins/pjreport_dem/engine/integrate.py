@@ -361,15 +361,17 @@ def serial_forces(P, C, WC, W, B, BI, BJ, prm, model, no_tension, bstart,
 
 
 @njit(cache=True, error_model="numpy")
-def run_steps(P, C, WC, W, WI, B, BI, BJ, CL, CPTR, CIDX, prm, ip, nsteps, par):
+def run_steps(P, C, WC, W, WI, B, BI, BJ, CL, CPTR, CIDX, prm, ip, nsteps, serial, par):
     """Advance ``nsteps`` steps.  Returns the number of steps done; ``ip[I_STATUS]``
     tells why it stopped early (capacity needed or blow-up).
 
     ``B`` (bonds) and ``CL`` (clumps) are ``None`` when the model has none: numba then
     prunes those branches before typing, so a model without bonds or clumps never
-    compiles their kernels (first-call compile time).  ``par`` likewise: ``None``
-    runs the serial driver (1 thread), ``True`` the prange passes; only the variant
-    used is compiled.  Both give bit-identical results."""
+    compiles their kernels (first-call compile time).  ``serial`` and ``par`` likewise:
+    exactly one is ``True`` and the other ``None`` -- the serial driver (1 thread) or
+    the prange passes; numba prunes only ``is None`` tests of arguments typed ``None``,
+    so each driver has its own argument and only the variant used is compiled.  Both
+    give bit-identical results."""
     nblk = ip[I_NBLK]
     model = ip[I_MODEL]
     no_tension = ip[I_NOTENSION] != 0
@@ -395,10 +397,10 @@ def run_steps(P, C, WC, W, WI, B, BI, BJ, CL, CPTR, CIDX, prm, ip, nsteps, par):
                 ip[I_STATUS] = st
                 return s
             balance_blocks(C.ptr, C.tptr, WC.ptr, bstart)
-        if par is None:
+        if serial is not None:
             serial_forces(P, C, WC, W, B, BI, BJ, prm, model, no_tension, bstart,
                           blk_disp2, blk_ke, blk_ov)
-        else:
+        if par is not None:
             pair_pass(P, C, prm, model, no_tension, bstart, blk_ov)
             if B is not None:
                 bond_forces(P, B, BI, BJ, dt)

@@ -313,7 +313,9 @@ def build_lists(P, C, WC, W, BI, BJ, CPTR, CIDX, prm, ip):
         slot[order[q]] = q
     counts = np.empty(n, np.int64)
     dummy = np.zeros(1, np.int32)
-    _pairs(P.x, P.y, P.r, P.body, skin, cell, start, order, slot, ncx, ncy, False, counts,
+    # np.bool_ flags, not literal True/False: one compiled variant of _pairs and _walls
+    count, write = np.bool_(False), np.bool_(True)
+    _pairs(P.x, P.y, P.r, P.body, skin, cell, start, order, slot, ncx, ncy, count, counts,
            np.zeros(n, np.int64), dummy)
     npair = 0
     for i in range(n):
@@ -323,7 +325,7 @@ def build_lists(P, C, WC, W, BI, BJ, CPTR, CIDX, prm, ip):
         return ST_NEED_PAIRS
     wcounts = np.zeros(n, np.int64)
     if nw > 0:
-        _walls(P.x, P.y, P.r, W, skin, False, wcounts, wcounts, WC.ww)
+        _walls(P.x, P.y, P.r, W, skin, count, wcounts, wcounts, WC.ww)
     nwc = 0
     for i in range(n):
         nwc += wcounts[i]
@@ -331,7 +333,7 @@ def build_lists(P, C, WC, W, BI, BJ, CPTR, CIDX, prm, ip):
         ip[I_NEED] = nwc
         return ST_NEED_WALLS
 
-    npid = 1
+    npid = np.int64(1)  # not the literal 1: a Literal[int] argument compiles a 2nd variant
     if n > 0:
         for i in range(n):
             npid = max(npid, P.pid[i] + 1)
@@ -367,7 +369,7 @@ def build_lists(P, C, WC, W, BI, BJ, CPTR, CIDX, prm, ip):
     ptr[0] = 0
     for i in range(n):
         ptr[i + 1] = ptr[i] + counts[i]
-    _pairs(P.x, P.y, P.r, P.body, skin, cell, start, order, slot, ncx, ncy, True, counts, ptr, C.cj)
+    _pairs(P.x, P.y, P.r, P.body, skin, cell, start, order, slot, ncx, ncy, write, counts, ptr, C.cj)
     # transpose CSR: contacts in which particle i is the partner j (serial: deterministic)
     tptr = C.tptr
     tptr[:] = 0
@@ -386,7 +388,7 @@ def build_lists(P, C, WC, W, BI, BJ, CPTR, CIDX, prm, ip):
     for i in range(n):
         wptr[i + 1] = wptr[i] + wcounts[i]
     if nw > 0:
-        _walls(P.x, P.y, P.r, W, skin, True, wcounts, wptr, WC.ww)
+        _walls(P.x, P.y, P.r, W, skin, write, wcounts, wptr, WC.ww)
     _restore(P, C, WC, ph, pp, phx, phy, wh, wp, whx, why)
 
     # clump membership CSR

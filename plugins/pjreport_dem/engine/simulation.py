@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from typing import Callable, Sequence
 
 import numpy as np
@@ -18,6 +19,21 @@ from .errors import DEMBlowUpError, DEMInputError
 from .integrate import run_steps
 
 _MODELS = {"pfc": S.MODEL_PFC, "lammps": S.MODEL_LAMMPS}
+
+#: pid of the process that ran the parallel passes (None: none yet).  GNU OpenMP cannot
+#: run a parallel region in a child forked after its parent ran one (numba terminates
+#: the child), so a forked child of such a parent runs the serial driver instead: the
+#: same results, on one thread.
+_parallel_pid: int | None = None
+
+
+def _usable_threads(requested: int) -> int:
+    global _parallel_pid
+    if requested > 1:
+        if _parallel_pid not in (None, os.getpid()):
+            return 1
+        _parallel_pid = os.getpid()
+    return requested
 
 
 class Simulation:
@@ -529,13 +545,15 @@ class Simulation:
 
         ``threads``: numba threads for this run (default: 1 below 4000 particles, where
         thread wake-up costs more than it saves, else all).  Results do not depend on it.
+        A process forked after its parent ran on several threads runs on one (GNU
+        OpenMP is not fork-safe; see :data:`_parallel_pid`).
         """
         self._prepare()
         import numba
         old = numba.get_num_threads()
         if threads is None:
             threads = 1 if self.n_particles < 4000 else numba.config.NUMBA_NUM_THREADS
-        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+        numba.set_num_threads(_usable_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS))))
         try:
             self._run(n_steps, chunk, progress)
         finally:
@@ -546,14 +564,15 @@ class Simulation:
         done = 0
         chunk = chunk or n_steps
         # 1 thread: the serial driver (no parallel region per step); else the prange passes
-        par = None if numba.get_num_threads() == 1 else True
+        serial = True if numba.get_num_threads() == 1 else None
+        par = None if serial else True
         while done < n_steps:
             todo = min(chunk, n_steps - done)
             # None: no bonds / clumps -> their kernels are not compiled (see run_steps)
             k = run_steps(self.P, self.C, self.WC, self.W, self.WI,
                           self.B if self.B.shape[0] else None, self.BI, self.BJ,
                           self.CL if self.CL.shape[0] else None, self.CPTR, self.CIDX,
-                          self.prm, self.ip, todo, par)
+                          self.prm, self.ip, todo, serial, par)
             done += k
             st = self.ip[S.I_STATUS]
             if st == S.ST_NEED_PAIRS:
