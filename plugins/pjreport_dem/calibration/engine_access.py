@@ -19,8 +19,9 @@ from pjreport_dem.engine import state as S
 #: numba threads for every run of the calibration lab: ``PJREPORT_DEM_THREADS`` if set,
 #: else :func:`set_threads` (the lab: ``cpu_count // workers``, i.e. 1 thread in each of
 #: 2 worker processes on 2 cores, 2 threads for a single process).  Measured on 518 discs
-#: with the workqueue layer, load 5-6: 1 thread 1 600-2 200 steps/s, 2 threads 2 500-2 600.
-#: (Before dem-core switched to workqueue, 2 threads were 8x slower on a loaded host.)
+#: with the workqueue layer, load 5-6: 1 thread 1 600-2 200 steps/s, 2 threads 2 500-2 600;
+#: the engine's OpenMP layer with a short spin is faster again on a quiet host
+#: (docs/calibration.md section 9, item 7).
 _ENV_THREADS = os.environ.get("PJREPORT_DEM_THREADS")
 RUN_THREADS = int(_ENV_THREADS) if _ENV_THREADS else 1
 
