@@ -342,9 +342,9 @@ def particle_pass(P, C, WC, W, prm, model, no_tension, bstart, has_bonds,
 def serial_forces(P, C, WC, W, B, BI, BJ, prm, model, no_tension, bstart,
                   blk_disp2, blk_ke, blk_ov):
     """The 1-thread path of one step's forces and integration, in the calling thread:
-    no parallel region is launched (with numba's workqueue layer each of the two
-    regions per step hands the work to a pool thread and back, a fixed cost per step
-    that a loaded host stretches further).  Same blocks, kernels and order as
+    no parallel region is launched (each of the two regions per step hands work to the
+    pool threads and back: a fixed cost per step, which a loaded host stretches
+    further).  Same blocks, kernels and order as
     ``pair_pass`` + bonds + ``particle_pass``."""
     nblk = bstart.shape[0] - 1
     for b in range(nblk):
