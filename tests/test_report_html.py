@@ -368,3 +368,22 @@ def test_figure_worker_that_dies_is_replaced_by_in_process_drawing():
         w.child.join()
         w.submit("a", _box, "after the worker died")
         assert w.get("a") == "<svg>after the worker died</svg>"
+
+
+def test_negative_tick_labels_have_their_minus_glyph_and_only_the_report_fonts():
+    """Noto Sans has no U+2212 (matplotlib's minus): the figure font list falls back to
+    the bundled Noto Sans Math for it, so no 'missing glyph' warning, and the SVG names
+    only pjreport's @font-face aliases (never an installed system font)."""
+    import warnings
+
+    from pjreport.figures import pyplot, svg_of
+
+    plt = pyplot()
+    fig, ax = plt.subplots()
+    ax.plot([-3.0, 2.0], [-1.0, 4.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        svg = str(svg_of(fig))
+    assert "\u2212" in svg  # the tick labels -3, -2, -1 with the true minus sign
+    families = set(re.findall(r"font(?:-family)?: ?(?:[0-9.]+px )?('[^;\"]*)", svg))
+    assert families == {"'PJR Sans', 'PJR Math'"}, families

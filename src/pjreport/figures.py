@@ -17,7 +17,9 @@ from markupsafe import Markup
 
 COLORS = {"upper": "#c0392b", "best": "#1f5fa8", "lower": "#27864a"}
 COMPARATOR_COLORS = ("#7a4fa3", "#b7791f", "#4a7f8c", "#8c4a6b")
-_FONT_FAMILY = "PJR Sans"  # the alias the report's @font-face rules define
+# the aliases the report's @font-face rules define: text, then the glyphs Noto Sans
+# lacks (the minus sign U+2212 of negative tick labels)
+_FONT_FAMILIES = "'PJR Sans', 'PJR Math'"
 
 
 def pyplot():
@@ -28,14 +30,16 @@ def pyplot():
     import matplotlib.pyplot as plt
     from matplotlib import font_manager
 
-    from pjreport.render import FIGURE_FONT, fonts_dir
+    from pjreport.render import FIGURE_FALLBACK_FONT, FIGURE_FONT, fonts_dir
 
-    path = str(fonts_dir() / FIGURE_FONT)
-    if path not in {f.fname for f in font_manager.fontManager.ttflist}:
-        font_manager.fontManager.addfont(path)
-    family = font_manager.FontProperties(fname=path).get_name()
+    families = []
+    for name in (FIGURE_FONT, FIGURE_FALLBACK_FONT):  # per-glyph fallback (matplotlib >= 3.6)
+        path = str(fonts_dir() / name)
+        if path not in {f.fname for f in font_manager.fontManager.ttflist}:
+            font_manager.fontManager.addfont(path)
+        families.append(font_manager.FontProperties(fname=path).get_name())
     matplotlib.rcParams.update({
-        "svg.hashsalt": "pjreport", "svg.fonttype": "none", "font.family": family, "font.size": 8,
+        "svg.hashsalt": "pjreport", "svg.fonttype": "none", "font.family": families, "font.size": 8,
         "axes.grid": True, "grid.alpha": 0.3, "figure.dpi": 100, "axes.spines.top": False,
         "axes.spines.right": False, "legend.frameon": False, "path.simplify": True,
         "axes.titlesize": 9, "axes.unicode_minus": True,
@@ -54,9 +58,9 @@ def svg_of(fig) -> Markup:
     svg = svg[svg.index("<svg"):]  # drop the XML prolog and doctype for inlining
     svg = re.sub(r"<metadata>.*?</metadata>\s*", "", svg, flags=re.S)
     svg = _scope_ids(svg)
-    # matplotlib names the font's own family; the page defines it under pjreport's alias.
-    svg = re.sub(r"font-family: ?'[^']*'|font: ([0-9.]+px) '[^']*'",
-                 lambda m: f"font: {m.group(1)} '{_FONT_FAMILY}'" if m.group(1) else f"font-family: '{_FONT_FAMILY}'",
+    # matplotlib names the fonts' own families; the page defines them under pjreport's aliases.
+    svg = re.sub(r"font-family: ?'[^']*'(?:, ?'[^']*')*|font: ([0-9.]+px) '[^']*'(?:, ?'[^']*')*",
+                 lambda m: f"font: {m.group(1)} {_FONT_FAMILIES}" if m.group(1) else f"font-family: {_FONT_FAMILIES}",
                  svg)
     return Markup(svg)
 

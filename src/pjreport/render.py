@@ -50,6 +50,7 @@ FONT_FACES = (
     ("PJR Math", "NotoSansMath-Regular.ttf", 400, "normal"),  # ∫ ≤ ≥ √ that Noto Sans lacks
 )
 FIGURE_FONT = "NotoSans-Regular.ttf"
+FIGURE_FALLBACK_FONT = "NotoSansMath-Regular.ttf"  # the minus sign of tick labels
 
 
 def templates_dir() -> Path:
