@@ -93,19 +93,20 @@ def _png(fig) -> Markup:
 
 def chain_figure(results: list[tuple[str, dict]]) -> Markup:
     """Discs (grey) and the contact forces above the mean (line width ~ force) near the pipe."""
-    from matplotlib.collections import LineCollection, PatchCollection
+    from matplotlib.collections import EllipseCollection, LineCollection
     from matplotlib.patches import Circle
 
     from pjreport.figures import pyplot
 
     plt = pyplot()
-    plt.rcParams["axes.unicode_minus"] = False  # raster text: the PNG font has no U+2212
     fig, axes = plt.subplots(1, len(results), figsize=(3.4 * len(results), 3.5), squeeze=False)
     for ax, (title, r) in zip(axes[0], results):
         ch = r["chains"]
         x, y, rad = (np.asarray(v) for v in ch["discs"])
-        ax.add_collection(PatchCollection([Circle((a, b), c) for a, b, c in zip(x, y, rad)],
-                                          facecolor="#e4e4e4", edgecolor="#bbbbbb", linewidths=0.2))
+        # one vectorised collection (diameters in data units), not a Circle patch per disc
+        ax.add_collection(EllipseCollection(2 * rad, 2 * rad, np.zeros_like(rad), units="xy",
+                                            offsets=np.c_[x, y], offset_transform=ax.transData,
+                                            facecolor="#e4e4e4", edgecolor="#bbbbbb", linewidths=0.2))
         x1, y1, x2, y2, f = (np.asarray(v) for v in ch["lines"])
         if f.size:
             lw = 0.3 + 2.7 * f / f.max()
